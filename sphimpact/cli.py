@@ -1,0 +1,348 @@
+"""Command-line interface: ``sphimpact run``, ``sphimpact scenes``.
+
+``cli`` is the click group; other modules add their commands to it
+(``sweep``, ``report``) with ``@cli.command()`` / ``cli.add_command``.
+
+Exit codes: 0 success, 2 bad input (one line ``error: ...`` on stderr,
+nothing written), 3 the simulation went unstable, 130 interrupted.
+
+Heavy modules (the numba engine, the netCDF store, tqdm) are imported only
+inside ``run`` once the scene and the output path have been validated, so
+input errors are reported fast.
+"""
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+import click
+
+from sphimpact.errors import InputError, SimulationFailure
+from sphimpact.scene import Scene, builtin_scenes, load_scene
+
+__all__ = [
+    "EXIT_INPUT_ERROR",
+    "EXIT_SIMULATION_FAILED",
+    "EXIT_INTERRUPTED",
+    "CliInputError",
+    "SphimpactGroup",
+    "check_output_path",
+    "cli",
+    "main",
+]
+
+EXIT_INPUT_ERROR = 2
+EXIT_SIMULATION_FAILED = 3
+EXIT_INTERRUPTED = 130
+
+
+def _version() -> str:
+    try:
+        from importlib.metadata import PackageNotFoundError, version
+        try:
+            return version("sphimpact")
+        except PackageNotFoundError:
+            pass
+    except ImportError:  # pragma: no cover
+        pass
+    try:
+        from sphimpact import __version__  # type: ignore[attr-defined]
+        return str(__version__)
+    except ImportError:
+        return "0+unknown"
+
+
+def _one_line(text: str) -> str:
+    return " ".join(str(text).split())
+
+
+def echo_error(message: str) -> None:
+    """Print ``error: <message>`` as one line on stderr."""
+    click.echo(f"error: {_one_line(message)}", err=True)
+
+
+class CliInputError(click.ClickException):
+    """An :class:`InputError` on its way out of the CLI: one line, exit code 2."""
+
+    exit_code = EXIT_INPUT_ERROR
+
+    def __init__(self, error: InputError):
+        super().__init__(_one_line(str(error)))
+        self.error = error
+
+    def show(self, file=None) -> None:
+        echo_error(self.format_message())
+
+
+class SphimpactGroup(click.Group):
+    """Group that turns an InputError raised by any (sub)command into a clean
+    one-line error with exit code 2, and Ctrl-C into exit code 130."""
+
+    def invoke(self, ctx):
+        try:
+            return super().invoke(ctx)
+        except InputError as e:
+            raise CliInputError(e) from None
+        except KeyboardInterrupt:
+            echo_error("interrupted")
+            raise click.exceptions.Exit(EXIT_INTERRUPTED) from None
+
+
+_CONTEXT = {"help_option_names": ["-h", "--help"]}
+
+
+@click.group(cls=SphimpactGroup, context_settings=_CONTEXT)
+@click.version_option(_version(), "--version", "-V", prog_name="sphimpact",
+                      message="%(prog)s %(version)s")
+def cli() -> None:
+    """Two-phase SPH solver for liquid-impact scaling studies.
+
+    Run a built-in scene or your own TOML scene file with `sphimpact run`;
+    list the built-in scenes with `sphimpact scenes`.
+    """
+
+
+_SET_HELP = ("Override one scene value, e.g. --set numerics.dx=0.0625 or "
+             "--set numerics.integrator=ssprk3. VALUE is a TOML literal "
+             "(0.1, true, \"rk4\", [1, 2]) or a bare string. Repeatable.")
+
+
+# --------------------------------------------------------------------------
+# run
+# --------------------------------------------------------------------------
+
+def check_output_path(path: Path) -> Path:
+    """Check that ``path`` can be written, before anything is computed.
+
+    Raises InputError naming ``--output``.
+    """
+    path = Path(path)
+    if path.is_dir():
+        raise InputError("--output", f"{path} is a directory; give a file name, e.g. {path / 'run.nc'}")
+    parent = path.absolute().parent
+    if not parent.exists():
+        raise InputError("--output", f"directory {parent} does not exist; create it first "
+                                     "or choose another output file")
+    if not parent.is_dir():
+        raise InputError("--output", f"{parent} is not a directory; choose another output file")
+    if not os.access(parent, os.W_OK | os.X_OK):
+        raise InputError("--output", f"directory {parent} is not writable; choose another output file")
+    if path.exists() and not os.access(path, os.W_OK):
+        raise InputError("--output", f"{path} exists and is not writable; choose another output file")
+    return path
+
+
+class _Progress:
+    """tqdm bar over simulated time on stderr; ``callback(t, t_end)``."""
+
+    def __init__(self, scene: Scene, enabled: bool):
+        self.bar = None
+        if not enabled:
+            return
+        try:
+            from tqdm import tqdm
+            self.bar = tqdm(
+                total=float(scene.get("numerics.t_end")),
+                desc=scene.name,
+                file=sys.stderr,
+                leave=False,
+                dynamic_ncols=True,
+                mininterval=0.5,
+                bar_format="{desc}: {percentage:3.0f}%|{bar}| t = {n:.4g} / {total:.4g} s "
+                           "[{elapsed}<{remaining}]",
+            )
+        except Exception:  # a progress bar must never break a run
+            self.bar = None
+
+    def __call__(self, t: float, t_end: float | None = None) -> None:
+        bar = self.bar
+        if bar is None:
+            return
+        try:
+            if t_end is not None and t_end > 0 and t_end != bar.total:
+                bar.total = float(t_end)
+            target = min(float(t), float(bar.total))
+            if target > bar.n:
+                bar.update(target - bar.n)
+        except Exception:
+            self.close()
+
+    def close(self) -> None:
+        if self.bar is not None:
+            try:
+                self.bar.close()
+            except Exception:
+                pass
+            self.bar = None
+
+
+def _summary(result, path: Path, wall: float) -> str:
+    parts = [f"wrote {path}"]
+    n_steps = getattr(result, "n_steps", None)
+    if n_steps is not None:
+        parts.append(f"{n_steps} steps")
+    wall_s = getattr(result, "wall_time_s", None)
+    wall_s = wall if wall_s is None else wall_s
+    compile_s = getattr(result, "compile_time_s", None)
+    w = f"wall {wall_s:.3g} s"
+    if compile_s:
+        w += f" (compile {compile_s:.3g} s)"
+    parts.append(w)
+    try:
+        import numpy as np
+        pp = np.asarray(getattr(result, "probe_pressure"), dtype=float)
+        if pp.size and np.isfinite(pp).any():
+            pp2 = pp.reshape(pp.shape[0], -1) if pp.ndim > 1 else pp.reshape(1, -1)
+            i, _ = np.unravel_index(np.nanargmax(pp2), pp2.shape)
+            names = list(getattr(result, "probe_names", []) or [])
+            label = f" at {names[i]}" if i < len(names) else ""
+            parts.append(f"peak probe pressure {np.nanmax(pp2):.6g} Pa{label}")
+    except Exception:
+        pass
+    return ", ".join(parts)
+
+
+@cli.command(context_settings=_CONTEXT)
+@click.argument("scene", required=False, metavar="[SCENE]")
+@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help=_SET_HELP)
+@click.option("--output", "-o", "output", metavar="FILE", default=None,
+              help="netCDF file to write (default: <scene name>.nc in the current directory).")
+@click.option("--quiet", "-q", is_flag=True, help="No progress bar and no summary line.")
+@click.pass_context
+def run(ctx: click.Context, scene: str | None, overrides: tuple[str, ...], output: str | None,
+        quiet: bool) -> None:
+    """Run one scene and store the result as a netCDF file.
+
+    SCENE is a built-in scene name (see `sphimpact scenes`; default
+    gas_column_1d) or the path of a TOML scene file. The scene and the
+    output location are checked before anything is computed.
+    """
+    sc = load_scene(scene, list(overrides))
+    path = check_output_path(Path(output) if output else Path.cwd() / f"{sc.name}.nc")
+
+    # Only now the heavy imports (numba compiles the kernels here).
+    from sphimpact.engine import simulate
+    from sphimpact.store import write_run
+
+    progress = _Progress(sc, enabled=not quiet)
+    t0 = time.perf_counter()
+    try:
+        result = simulate(sc, progress=progress)
+    except SimulationFailure as exc:
+        progress.close()
+        note = ""
+        partial = getattr(exc, "result", None)
+        if partial is not None:
+            try:
+                write_run(partial, path)
+                note = f"; partial results written to {path}"
+            except Exception as werr:  # keep the original diagnostic
+                note = f"; could not write partial results ({_one_line(werr)})"
+        echo_error(f"simulation failed: {exc}{note}")
+        ctx.exit(EXIT_SIMULATION_FAILED)
+    finally:
+        progress.close()
+    wall = time.perf_counter() - t0
+    try:
+        write_run(result, path)
+    except OSError as werr:  # e.g. disk full, directory removed during the run
+        echo_error(f"could not write {path}: {_one_line(werr)}")
+        ctx.exit(1)
+    if not quiet:
+        click.echo(_summary(result, path, wall))
+
+
+# --------------------------------------------------------------------------
+# scenes
+# --------------------------------------------------------------------------
+
+def _g(v) -> str:
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, float):
+        return f"{v:g}"
+    return str(v)
+
+
+def _describe_scene(label: str, sc: Scene) -> list[str]:
+    d = sc.data
+    lines = [f"{label}  (kind {sc.kind}, name {sc.name})"]
+    if sc.description:
+        lines.append(f"    {sc.description}")
+    rows = [("phase", "eos", "rho0 [kg/m^3]", "c0 [m/s]", "gamma")]
+    for name, ph in d["phases"].items():
+        rows.append((name, ph["eos"], _g(ph["rho0"]), _g(ph["c0"]), _g(ph["gamma"])))
+    widths = [max(len(r[i]) for r in rows) for i in range(5)]
+    for r in rows:
+        cells = [r[0].ljust(widths[0]), r[1].ljust(widths[1])]
+        cells += [r[i].rjust(widths[i]) for i in (2, 3, 4)]
+        lines.append("    " + "  ".join(cells).rstrip())
+    if sc.kind == "shock_tube_1d":
+        for side in ("left", "right"):
+            s = d[side]
+            lines.append(f"    {side:<9} {s['phase']}, p = {_g(s['p'])} Pa, u = {_g(s['u'])} m/s")
+    geo = ", ".join(f"{k} = {_g(v)}" + ("" if isinstance(v, bool) else " m") for k, v in d["geometry"].items())
+    lines.append(f"    geometry  {geo}")
+    n = d["numerics"]
+    lines.append(f"    numerics  dx = {_g(n['dx'])} m, t_end = {_g(n['t_end'])} s, "
+                 f"integrator {n['integrator']}, cfl {_g(n['cfl'])}, riemann {n['riemann']}")
+    lines.append(f"    scene     gravity = {_g(d['scene']['gravity'])} m/s^2, "
+                 f"effects: {', '.join(sc.implied_effects()) or 'none'}")
+    return lines
+
+
+@cli.command(context_settings=_CONTEXT)
+@click.argument("name", required=False)
+@click.option("--toml", "as_toml", is_flag=True,
+              help="Print the fully resolved TOML of NAME (a built-in scene or a scene file).")
+@click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help=_SET_HELP)
+def scenes(name: str | None, as_toml: bool, overrides: tuple[str, ...]) -> None:
+    """List the built-in scenes, or show one.
+
+    With NAME, show that scene only (a built-in name or a scene file path);
+    with --toml, print its fully resolved TOML (all defaults filled in), a
+    good starting point for your own scene file.
+    """
+    if as_toml:
+        if name is None:
+            raise InputError("--toml", "give a scene name, e.g. sphimpact scenes --toml gas_column_1d")
+        click.echo(load_scene(name, list(overrides)).to_toml(), nl=False)
+        return
+    if name is not None:
+        click.echo("\n".join(_describe_scene(name, load_scene(name, list(overrides)))))
+        return
+    if overrides:
+        raise InputError("--set", "only with a scene NAME, e.g. sphimpact scenes gas_column_1d --set ...")
+    blocks = ["\n".join(_describe_scene(n, s)) for n, s in builtin_scenes().items()]
+    click.echo("Built-in scenes (run one with `sphimpact run NAME`, "
+               "print its TOML with `sphimpact scenes --toml NAME`):\n")
+    click.echo("\n\n".join(blocks))
+
+
+# --------------------------------------------------------------------------
+# entry point
+# --------------------------------------------------------------------------
+
+def main(argv: list[str] | None = None) -> None:
+    """Console-script entry point (``sphimpact``); exits with the CLI's code."""
+    try:
+        rc = cli.main(args=argv, prog_name="sphimpact", standalone_mode=False)
+    except click.ClickException as e:  # includes CliInputError (exit 2) and usage errors
+        e.show()
+        rc = e.exit_code
+    except click.exceptions.Abort:
+        echo_error("interrupted")
+        rc = EXIT_INTERRUPTED
+    except InputError as e:
+        echo_error(str(e))
+        rc = EXIT_INPUT_ERROR
+    except KeyboardInterrupt:
+        echo_error("interrupted")
+        rc = EXIT_INTERRUPTED
+    sys.exit(rc if isinstance(rc, int) else 0)
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

@@ -1,0 +1,79 @@
+"""Probes and diagnostics, sampled after every step (PHYSICS.md §2, "Wall
+pressure probes"): impact peaks last ~1 ms, so output-interval sampling
+would miss them.
+
+Wall pressure: Shepard interpolation at the wall point,
+    p_w = sum_j omega_j p_j W(x_w - x_j, h_j) / sum_j omega_j W(x_w - x_j, h_j).
+Diagnostics: mass per phase, kinetic, potential (m g z) and barotropic
+internal energy (eos.eos_internal_energy), and the health checks that stop a
+run going unstable.
+"""
+import numpy as np
+from numba import njit
+
+from .eos import RHO0, C0, GAMMA, PREF, eos_internal_energy
+from .kernels import kernel_w
+
+PROBE_METHOD = "shepard"
+OK, NON_FINITE, NON_POSITIVE, ESCAPED, DT_COLLAPSE = 0, 1, 2, 3, 4
+FAILURE_QUANTITY = {NON_FINITE: "non-finite state", NON_POSITIVE: "non-positive density or volume",
+                    ESCAPED: "particle outside the domain", DT_COLLAPSE: "time step collapse"}
+
+
+@njit(cache=True)
+def record(y, phase, eos, rho, p, h, grav, probe_pts, lo, hi, col):
+    """Probe pressures, mass per phase and energies into ``col``; returns
+    (status, particle): 0 ok, 1 non-finite, 2 non-positive density/volume,
+    3 particle outside the domain."""
+    d = (y.shape[0] - 2) // 2
+    n = y.shape[1]
+    nprobe = probe_pts.shape[0]
+    nphase = eos.shape[0]
+    k = 0
+    for pr in range(nprobe):
+        num = 0.0
+        den = 0.0
+        for i in range(n):
+            r2 = 0.0
+            for a in range(d):
+                r2 += (y[a, i] - probe_pts[pr, a]) ** 2
+            w = y[d, i] * kernel_w(np.sqrt(r2), h[i], d)
+            num += w * p[i]
+            den += w
+        col[k] = num / den if den > 0.0 else np.nan
+        k += 1
+    for ph in range(nphase):
+        col[k + ph] = 0.0
+    ke = 0.0
+    pe = 0.0
+    ie = 0.0
+    status = 0
+    bad = -1
+    for i in range(n):
+        m = y[d + 1, i]
+        ph = phase[i]
+        col[k + ph] += m
+        q2 = 0.0
+        for a in range(d):
+            q2 += y[d + 2 + a, i] ** 2
+        ke += 0.5 * q2 / m
+        pe += m * grav * y[d - 1, i]
+        ie += m * eos_internal_energy(rho[i], eos[ph, RHO0], eos[ph, C0], eos[ph, GAMMA],
+                                      eos[ph, PREF])
+        if status == 0:
+            ok = np.isfinite(m) and np.isfinite(y[d, i]) and np.isfinite(q2)
+            if not ok:
+                status, bad = 1, i
+            elif m <= 0.0 or y[d, i] <= 0.0:
+                status, bad = 2, i
+            else:
+                for a in range(d):
+                    if y[a, i] < lo[a] or y[a, i] > hi[a] or not np.isfinite(y[a, i]):
+                        status, bad = 3, i
+    k += nphase
+    col[k] = ke
+    col[k + 1] = pe
+    col[k + 2] = ie
+    return status, bad
+
+

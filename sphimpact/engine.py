@@ -1,0 +1,199 @@
+"""The engine: assembled per scene from its active effects, then stepped.
+
+    scene --(setups)--> particles --(Engine)--> switches for rhs.py
+          --(integrator.advance)--> steps, probes and diagnostics --> RunResult
+
+The Engine decides which effects are active (scene.implied_effects, minus
+``[effects] disable``) and turns them into the stage switches of rhs.py; the
+compiled stepper runs until the next snapshot, then Python stores it.
+"""
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from . import __version__
+from .diagnostics import FAILURE_QUANTITY, PROBE_METHOD, record
+from .eos import primitives
+from .errors import InputError, SimulationFailure
+from .fluxes import RIEMANN_SOLVERS, same_phase_variant
+from .integrator import INTEGRATORS, advance, table_arrays, time_step
+from .muscl import LIMITERS
+from .result import RunResult
+from .rhs import (N_SWITCHES, SW_GRAVITY, SW_INTERFACE, SW_MUSCL, SW_RENORM, SW_RIEMANN,
+                  SW_SAME_VARIANT, SW_WALLS, rhs)
+from .setups import build
+
+
+class Engine:
+    """The right-hand side of one scene, assembled from its active effects."""
+
+    def __init__(self, scene, setup):
+        self.scene = scene
+        self.setup = setup
+        num = scene.data["numerics"]
+        self.effects = list(scene.implied_effects())
+        if len(np.unique(setup.phase)) > 1 and "interface" not in self.effects:
+            raise InputError("effects.disable",
+                             "'interface' cannot be disabled in a scene with two phases")
+        if "shifting" in self.effects:
+            raise InputError("numerics.shifting",
+                             "particle shifting is not available yet; set it to false")
+        if "walls" in self.effects and setup.walls.shape[0] == 0:
+            self.effects.remove("walls")
+        self.d = setup.dim
+        self.n = setup.y.shape[1]
+        self.eta = float(num["eta"])
+        self.cfl = float(num["cfl"])
+        self.table = INTEGRATORS[num["integrator"]]
+        self.rk_a, self.rk_b = table_arrays(self.table)
+        self.grav = float(scene.data["scene"]["gravity"]) if "gravity" in self.effects else 0.0
+        self.gvec = np.zeros(self.d)
+        self.gvec[-1] = -self.grav     # gravity acts along -x_d (vertical = last axis)
+        muscl = "muscl" in self.effects
+        riemann = RIEMANN_SOLVERS[num["riemann"]]
+        sw = np.zeros(N_SWITCHES, np.int64)
+        sw[SW_WALLS] = "walls" in self.effects
+        sw[SW_RENORM] = "renormalization" in self.effects
+        sw[SW_MUSCL] = muscl
+        sw[SW_INTERFACE] = "interface" in self.effects
+        sw[SW_GRAVITY] = "gravity" in self.effects
+        sw[SW_SAME_VARIANT] = same_phase_variant(muscl, LIMITERS[num["limiter"]], riemann)
+        sw[SW_RIEMANN] = riemann
+        self.switches = sw
+        walls = setup.walls if sw[SW_WALLS] else np.zeros((0, 3, self.d))
+        self.walls = np.ascontiguousarray(walls, dtype=float)
+        n, d = self.n, self.d
+        self.rho = np.empty(n)
+        self.u = np.empty((d, n))
+        self.p = np.empty(n)
+        self.c = np.empty(n)
+        self.h = np.empty(n)
+        self.probe_pts = np.array([pr.point for pr in setup.probes], dtype=float).reshape(
+            len(setup.probes), d)
+
+    def primitives(self, y):
+        primitives(y, self.setup.phase, self.setup.eos, self.eta,
+                   self.rho, self.u, self.p, self.c, self.h)
+
+    def rhs(self, y):
+        """dY/dt for the packed state y (also sets self.n_pairs)."""
+        dy = np.empty_like(y)
+        self.n_pairs = rhs(y, self.setup.phase, self.setup.eos, self.walls, self.gvec,
+                           self.eta, self.switches, self.rho, self.u, self.p, self.c, self.h, dy)
+        return dy
+
+    def dt(self, y):
+        self.primitives(y)
+        return time_step(self.h, self.c, self.u, self.u, self.cfl, self.grav)
+
+    def record(self, y, col):
+        self.primitives(y)
+        su = self.setup
+        return record(y, su.phase, su.eos, self.rho, self.p, self.h, self.grav,
+                      self.probe_pts, su.domain_lo, su.domain_hi, col)
+
+    def advance(self, y, t, t_end, t_stop, dt_min, buf, nstep):
+        su = self.setup
+        return advance(y, t, t_end, t_stop, dt_min, self.cfl, self.grav, self.rk_a, self.rk_b,
+                       su.phase, su.eos, self.walls, self.gvec, self.eta, self.switches,
+                       self.probe_pts, su.domain_lo, su.domain_hi, buf, nstep)
+
+    def snapshot(self, y):
+        d = self.d
+        self.primitives(y)
+        snap = {}
+        for a, (xn, un) in enumerate(zip(("x", "y", "z"), ("u", "v", "w"))):
+            if a < d:
+                snap[xn] = y[a].copy()
+                snap[un] = self.u[a].copy()
+        snap.update(rho=self.rho.copy(), p=self.p.copy(), mass=y[d + 1].copy(),
+                    volume=y[d].copy(), h=self.h.copy(), phase=self.setup.phase.copy())
+        return snap
+
+
+def simulate(scene, progress=None) -> RunResult:
+    """Run one scene to numerics.t_end and return its RunResult.
+
+    ``progress(t, t_end)`` is called about every 1 % of simulated time.
+    Raises SimulationFailure (with ``.result``, the partial RunResult marked
+    failed) when the run goes unstable."""
+    setup = build(scene)
+    engine = Engine(scene, setup)
+    t_end = float(scene.data["numerics"]["t_end"])
+    snap_every = float(scene.data["output"]["snapshot_every"])
+    nprobe = len(setup.probes)
+    nphase = setup.eos.shape[0]
+    ncol = 2 + nprobe + nphase + 3
+
+    # Compile (or load from the cache) every kernel this scene uses, timed apart.
+    t_c = time.perf_counter()
+    y = setup.y.copy()
+    dt0 = engine.dt(y)
+    buf = np.empty((ncol, 2))
+    buf[:2, 0] = 0.0
+    engine.record(y, buf[2:, 0])
+    engine.advance(y.copy(), 0.0, t_end, 0.0, 0.0, buf.copy(), 0)  # compiles, no step
+    engine.rhs(y)
+    compile_time = time.perf_counter() - t_c
+
+    t_w = time.perf_counter()
+    col0 = buf[:, 0].copy()
+    cap = int(1.1 * t_end / dt0) + 64
+    buf = np.empty((ncol, cap))
+    buf[:, 0] = col0
+    snaps, snap_t = [engine.snapshot(y)], [0.0]
+    t, nstep, status, bad, npairs = 0.0, 0, 0, -1, 0
+    k_snap = 1
+    report_every = 0.01 * t_end
+    next_report = report_every
+    while t < t_end * (1.0 - 1e-12):
+        t_stop = min(k_snap * snap_every, next_report)
+        t, nstep, status, bad, npairs = engine.advance(y, t, t_end, t_stop, 1e-6 * dt0, buf, nstep)
+        if status:
+            break
+        if nstep + 1 >= buf.shape[1]:
+            buf = np.concatenate((buf, np.empty_like(buf)), axis=1)
+        if t >= k_snap * snap_every * (1.0 - 1e-12) or t >= t_end * (1.0 - 1e-12):
+            snaps.append(engine.snapshot(y))
+            snap_t.append(t)
+            while k_snap * snap_every <= t * (1.0 + 1e-12):
+                k_snap += 1
+        if t >= next_report * (1.0 - 1e-12):
+            if progress is not None:
+                progress(t, t_end)
+            while next_report <= t * (1.0 + 1e-12):
+                next_report += report_every
+    wall = time.perf_counter() - t_w
+    if status and snap_t[-1] != t:
+        snaps.append(engine.snapshot(y))
+        snap_t.append(t)
+
+    buf = buf[:, :nstep + 1]
+    num = scene.data["numerics"]
+    result = RunResult(
+        scene_toml=scene.to_toml(), scene=scene.data, dim=engine.d, effects=engine.effects,
+        phase_names=setup.phase_names, probe_names=[pr.name for pr in setup.probes],
+        probe_method=PROBE_METHOD, time=buf[0].copy(), dt=buf[1].copy(),
+        probe_pressure=buf[2:2 + nprobe].copy(),
+        phase_mass=buf[2 + nprobe:2 + nprobe + nphase].copy(),
+        kinetic_energy=buf[2 + nprobe + nphase].copy(),
+        potential_energy=buf[3 + nprobe + nphase].copy(),
+        internal_energy=buf[4 + nprobe + nphase].copy(),
+        snapshot_time=np.array(snap_t),
+        snapshots={k: np.stack([s[k] for s in snaps]) for k in snaps[0]},
+        p0=setup.p0, impact_number=setup.impact_number,
+        scale=float(scene.data["scene"].get("scale", 1.0)),
+        scaling_law=str(scene.data["scene"].get("scaling_law", "none")),
+        n_particles=engine.n, n_steps=nstep, wall_time_s=wall, compile_time_s=compile_time,
+        extra_attrs={"n_pairs": int(npairs), "integrator": num["integrator"],
+                     "riemann": num["riemann"], "code_version": __version__},
+    )
+    if status:
+        result.status = "failed"
+        exc = SimulationFailure(t, int(bad), FAILURE_QUANTITY[status], "")
+        result.failure = str(exc)
+        exc.result = result
+        raise exc
+    return result

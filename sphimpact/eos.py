@@ -1,0 +1,78 @@
+"""Barotropic equations of state, per phase, in absolute pressure (PHYSICS.md §1).
+
+    p(rho) = p_ref + K [ (rho/rho0)^gamma - 1 ],  K = rho0 c0^2 / gamma
+    c(rho) = c0 (rho/rho0)^((gamma - 1)/2)
+
+A perfect isentropic gas has p_ref = K (p = p0 (rho/rho0)^gamma, p0 = K); a
+Tait liquid has gamma = 7 and p_ref = the gas p0, so that both phases are at
+rest at the same pressure. Every particle carries a phase id; the constants
+of phase k are row k of the phase table ``eos`` (columns below).
+"""
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+# Columns of the phase table.
+RHO0, C0, GAMMA, PREF, KCOEF = 0, 1, 2, 3, 4
+N_EOS_COLUMNS = 5
+
+
+@njit(cache=True)
+def eos_pressure(rho, rho0, c0, gamma, pref):
+    k = rho0 * c0 * c0 / gamma
+    return pref + k * ((rho / rho0) ** gamma - 1.0)
+
+
+@njit(cache=True)
+def eos_density(p, rho0, c0, gamma, pref):
+    """Inverse of eos_pressure; p below the cavitation limit p_ref - K gives 0."""
+    k = rho0 * c0 * c0 / gamma
+    a = (p - pref) / k + 1.0
+    if a <= 0.0:
+        return 0.0
+    return rho0 * a ** (1.0 / gamma)
+
+
+@njit(cache=True)
+def eos_sound_speed(rho, rho0, c0, gamma):
+    return c0 * (rho / rho0) ** (0.5 * (gamma - 1.0))
+
+
+@njit(cache=True)
+def eos_internal_energy(rho, rho0, c0, gamma, pref):
+    """Barotropic specific internal energy e(rho) = int_{rho0}^{rho} p/r^2 dr (J/kg),
+    zero at rest density; m e is the elastic energy stored in a particle."""
+    k = rho0 * c0 * c0 / gamma
+    return (pref - k) * (1.0 / rho0 - 1.0 / rho) + k / (rho0 ** gamma * (gamma - 1.0)) * (
+        rho ** (gamma - 1.0) - rho0 ** (gamma - 1.0))
+
+
+def phase_table(phases: list[dict]) -> np.ndarray:
+    """Build the (n_phase, N_EOS_COLUMNS) table from resolved phase dicts
+    (keys rho0, c0, gamma and p_ref; p_ref = K for a perfect gas)."""
+    table = np.zeros((len(phases), N_EOS_COLUMNS))
+    for k, ph in enumerate(phases):
+        kcoef = ph["rho0"] * ph["c0"] ** 2 / ph["gamma"]
+        table[k] = (ph["rho0"], ph["c0"], ph["gamma"], ph["p_ref"], kcoef)
+    return table
+
+
+@njit(cache=True)
+def primitives(y, phase, eos, eta, rho, u, p, c, h):
+    """Primitive variables of the packed state y = (x, omega, m, q), rows
+    (d, 1, 1, d): rho = m/omega, u = q/m, p(rho), c(rho), h = eta omega^(1/d)."""
+    d = (y.shape[0] - 2) // 2
+    n = y.shape[1]
+    inv_d = 1.0 / d
+    for i in range(n):
+        om = y[d, i]
+        m = y[d + 1, i]
+        k = phase[i]
+        r = m / om
+        rho[i] = r
+        for a in range(d):
+            u[a, i] = y[d + 2 + a, i] / m
+        p[i] = eos_pressure(r, eos[k, RHO0], eos[k, C0], eos[k, GAMMA], eos[k, PREF])
+        c[i] = eos_sound_speed(r, eos[k, RHO0], eos[k, C0], eos[k, GAMMA])
+        h[i] = eta * om ** inv_d

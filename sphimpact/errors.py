@@ -1,0 +1,32 @@
+"""Errors raised on bad input.
+
+Every user-facing input problem is an :class:`InputError`: the CLI prints its
+one-line message, exits with code 2, and writes nothing.
+"""
+
+
+class InputError(ValueError):
+    """Bad scene, campaign or command-line input.
+
+    ``field`` names the offending key in dotted form (``numerics.dx``); the
+    message says what is wrong and how to fix it, on one line.
+    """
+
+    def __init__(self, field: str, message: str):
+        self.field = field
+        self.message = message
+        super().__init__(f"{field}: {message}" if field else message)
+
+
+class SimulationFailure(RuntimeError):
+    """A run went numerically unstable (non-finite value, negative density,
+    particle escape, time-step collapse). Carries the diagnostic."""
+
+    def __init__(self, time: float, particle: int, quantity: str, detail: str):
+        self.time = time
+        self.particle = particle
+        self.quantity = quantity
+        self.detail = detail
+        super().__init__(
+            f"unstable at t = {time:.6g} s, particle {particle}: {quantity} {detail}"
+        )
