@@ -8,6 +8,10 @@ parallel SPH model", ISOPE 2010; equations in docs (PHYSICS.md).
 """
 __version__ = "0.1.0"
 
+from ._jitcache import ensure_coherent_cache as _ensure_coherent_cache
+
+_ensure_coherent_cache()
+
 
 def run(scene=None, output=None, progress=None, **overrides):
     """Run a scene (built-in name, TOML path, dict or Scene; None = default R1 gas

@@ -59,7 +59,8 @@ class Engine:
         sw[SW_MUSCL] = muscl
         sw[SW_INTERFACE] = "interface" in self.effects
         sw[SW_GRAVITY] = "gravity" in self.effects
-        sw[SW_SAME_VARIANT] = same_phase_variant(muscl, LIMITERS[num["limiter"]], riemann)
+        sw[SW_SAME_VARIANT] = same_phase_variant(muscl, LIMITERS[num["limiter"]], riemann,
+                                                 "gravity" in self.effects)
         sw[SW_RIEMANN] = riemann
         self.switches = sw
         walls = setup.walls if sw[SW_WALLS] else np.zeros((0, 3, self.d))

@@ -34,12 +34,17 @@ RIEMANN_SOLVERS = {"acoustic": ACOUSTIC, "exact": EXACT}
 
 
 @lru_cache(maxsize=None)
-def same_phase_loop(muscl: bool, limiter: int, riemann: int):
-    """Serial loop over same-phase pairs, specialised for one option set."""
+def same_phase_loop(muscl: bool, limiter: int, riemann: int, hydrostatic: bool):
+    """Serial loop over same-phase pairs, specialised for one option set.
+
+    ``hydrostatic`` (first order with gravity): the states are carried to the
+    pair midpoint along the hydrostatic gradient, p_L = p_i + rho_i g.(x_mid - x_i),
+    so that a fluid at rest in equilibrium sees no Riemann wave (well-balanced;
+    MUSCL reconstruction does the same through its gradients)."""
 
     @njit(cache=True)
     def loop(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad,
-             dm, domega, dq):
+             gvec, dm, domega, dq):
         d = ee.shape[0]
         ul = np.empty(d)
         ur = np.empty(d)
@@ -92,6 +97,12 @@ def same_phase_loop(muscl: bool, limiter: int, riemann: int):
                 rrho = rhoe[j]
                 cl = ce[i]
                 cr = ce[j]
+                if hydrostatic:
+                    ge = 0.0
+                    for a in range(d):
+                        ge += gvec[a] * ee[a, k]
+                    pl += 0.5 * r * rhoe[i] * ge
+                    pr -= 0.5 * r * rhoe[j] * ge
                 for b in range(d):
                     ul[b] = ue[b, i]
                     ur[b] = ue[b, j]
@@ -147,12 +158,15 @@ def _contact_star(riemann, rl, ul, pl, cl, phl, rr_, ur, pr, cr, phr, eos):
 
 
 @lru_cache(maxsize=None)
-def interface_loop(riemann: int):
-    """Serial loop over pairs of different phases (Leduc et al. 2009): first-order
-    states, contact-moving interface, no mass flux."""
+def contact_loop(riemann: int, hydrostatic: bool, wall: bool):
+    """Serial loop over contact pairs: two phases (Leduc et al. 2009) or a wall
+    ghost. First-order states (carried to the pair midpoint along the
+    hydrostatic gradient when ``hydrostatic``), contact-moving interface, no
+    mass flux. For a wall pair only the fluid particle i is updated."""
 
     @njit(cache=True)
-    def loop(idx, pi, pj, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, domega, dq):
+    def loop(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, gvec,
+             domega, dq):
         d = ee.shape[0]
         for kk in range(idx.shape[0]):
             k = idx[kk]
@@ -163,86 +177,103 @@ def interface_loop(riemann: int):
             for a in range(d):
                 uln += ue[a, i] * ee[a, k]
                 urn += ue[a, j] * ee[a, k]
-            ps, us = _contact_star(riemann, rhoe[i], uln, pe[i], ce[i], phasee[i],
-                                   rhoe[j], urn, pe[j], ce[j], phasee[j], eos)
+            pl = pe[i]
+            pr = pe[j]
+            if hydrostatic:
+                ge = 0.0
+                for a in range(d):
+                    ge += gvec[a] * ee[a, k]
+                pl += 0.5 * rr[k] * rhoe[i] * ge
+                pr -= 0.5 * rr[k] * rhoe[j] * ge
+            ps, us = _contact_star(riemann, rhoe[i], uln, pl, ce[i], phasee[i],
+                                   rhoe[j], urn, pr, ce[j], phasee[j], eos)
             w = omegae[i] * omegae[j]
             vi = 0.0  # (u* e - v0_i).A
             vj = 0.0
             for a in range(d):
                 fq = 2.0 * w * ps * av[a, k]
                 dq[a, i] -= fq
-                dq[a, j] += fq
+                if not wall:
+                    dq[a, j] += fq
                 vi += (us * ee[a, k] - v0e[a, i]) * av[a, k]
                 vj += (us * ee[a, k] - v0e[a, j]) * av[a, k]
             domega[i] += 2.0 * w * vi
-            domega[j] -= 2.0 * w * vj
+            if not wall:
+                domega[j] -= 2.0 * w * vj
 
     return loop
 
 
-@njit(cache=True)
-def wall_loop(idx, pi, pj, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, domega, dq):
-    """Fluid particle i against wall ghost j: contact treatment on i only
-    (no mass flux, no particle crosses the wall)."""
-    d = ee.shape[0]
-    for kk in range(idx.shape[0]):
-        k = idx[kk]
-        i = pi[k]
-        j = pj[k]
-        uln = 0.0
-        urn = 0.0
-        for a in range(d):
-            uln += ue[a, i] * ee[a, k]
-            urn += ue[a, j] * ee[a, k]
-        ps, us = _contact_star(ACOUSTIC, rhoe[i], uln, pe[i], ce[i], phasee[i],
-                               rhoe[j], urn, pe[j], ce[j], phasee[j], eos)
-        w = omegae[i] * omegae[j]
-        vi = 0.0
-        for a in range(d):
-            dq[a, i] -= 2.0 * w * ps * av[a, k]
-            vi += (us * ee[a, k] - v0e[a, i]) * av[a, k]
-        domega[i] += 2.0 * w * vi
-
-
 # The specialised loops, one per scheme option set, as module globals so that
-# the stage (rhs.py) can pick one per stage without a per-pair branch.
-_same_fo_ac = same_phase_loop(False, 0, ACOUSTIC)
-_same_fo_ex = same_phase_loop(False, 0, EXACT)
-_same_mm_ac = same_phase_loop(True, 0, ACOUSTIC)
-_same_mm_ex = same_phase_loop(True, 0, EXACT)
-_same_vl_ac = same_phase_loop(True, 1, ACOUSTIC)
-_same_vl_ex = same_phase_loop(True, 1, EXACT)
-_iface_ac = interface_loop(ACOUSTIC)
-_iface_ex = interface_loop(EXACT)
+# the stage (rhs.py) picks one per stage, never per pair. Suffixes: fo/mm/vl
+# first order / MUSCL minmod / MUSCL van Leer; ac/ex acoustic / exact
+# Riemann solver; g hydrostatic (gravity) states.
+_same_fo_ac = same_phase_loop(False, 0, ACOUSTIC, False)
+_same_fo_ex = same_phase_loop(False, 0, EXACT, False)
+_same_fo_ac_g = same_phase_loop(False, 0, ACOUSTIC, True)
+_same_fo_ex_g = same_phase_loop(False, 0, EXACT, True)
+_same_mm_ac = same_phase_loop(True, 0, ACOUSTIC, False)
+_same_mm_ex = same_phase_loop(True, 0, EXACT, False)
+_same_vl_ac = same_phase_loop(True, 1, ACOUSTIC, False)
+_same_vl_ex = same_phase_loop(True, 1, EXACT, False)
+_iface_ac = contact_loop(ACOUSTIC, False, False)
+_iface_ex = contact_loop(EXACT, False, False)
+_iface_ac_g = contact_loop(ACOUSTIC, True, False)
+_iface_ex_g = contact_loop(EXACT, True, False)
+_wall = contact_loop(ACOUSTIC, False, True)
+_wall_g = contact_loop(ACOUSTIC, True, True)
 
 
-def same_phase_variant(muscl: bool, limiter: int, riemann: int) -> int:
+def same_phase_variant(muscl: bool, limiter: int, riemann: int, gravity: bool) -> int:
     """Index of the same-phase loop for an option set (see same_phase_fluxes)."""
-    return 2 * ((1 + limiter) if muscl else 0) + riemann
+    if muscl:
+        return 4 + 2 * limiter + riemann
+    return 2 * int(gravity) + riemann
 
 
 @njit(cache=True)
 def same_phase_fluxes(variant, idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e,
-                      phasee, eos, grad, dm, domega, dq):
+                      phasee, eos, grad, gvec, dm, domega, dq):
     """Run the same-phase loop of one option set (chosen once per stage)."""
     if variant == 0:
-        _same_fo_ac(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad, dm, domega, dq)
+        _same_fo_ac(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad, gvec, dm, domega, dq)
     elif variant == 1:
-        _same_fo_ex(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad, dm, domega, dq)
+        _same_fo_ex(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad, gvec, dm, domega, dq)
     elif variant == 2:
-        _same_mm_ac(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad, dm, domega, dq)
+        _same_fo_ac_g(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad, gvec, dm, domega, dq)
     elif variant == 3:
-        _same_mm_ex(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad, dm, domega, dq)
+        _same_fo_ex_g(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad, gvec, dm, domega, dq)
     elif variant == 4:
-        _same_vl_ac(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad, dm, domega, dq)
+        _same_mm_ac(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad, gvec, dm, domega, dq)
+    elif variant == 5:
+        _same_mm_ex(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad, gvec, dm, domega, dq)
+    elif variant == 6:
+        _same_vl_ac(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad, gvec, dm, domega, dq)
     else:
-        _same_vl_ex(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad, dm, domega, dq)
+        _same_vl_ex(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad, gvec, dm, domega, dq)
 
 
 @njit(cache=True)
-def interface_fluxes(riemann, idx, pi, pj, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee,
-                     eos, domega, dq):
-    if riemann == ACOUSTIC:
-        _iface_ac(idx, pi, pj, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, domega, dq)
+def interface_fluxes(riemann, gravity, idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce,
+                     v0e, phasee, eos, gvec, domega, dq):
+    """Two-phase pairs: the loop of one option set (chosen once per stage)."""
+    if gravity:
+        if riemann == ACOUSTIC:
+            _iface_ac_g(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, gvec, domega, dq)
+        else:
+            _iface_ex_g(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, gvec, domega, dq)
+    elif riemann == ACOUSTIC:
+        _iface_ac(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, gvec, domega, dq)
     else:
-        _iface_ex(idx, pi, pj, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, domega, dq)
+        _iface_ex(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, gvec, domega, dq)
+
+
+@njit(cache=True)
+def wall_fluxes(gravity, idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos,
+                gvec, domega, dq):
+    """Fluid particle against wall ghost: contact flux on the fluid side only
+    (no mass flux, no particle crosses the wall)."""
+    if gravity:
+        _wall_g(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, gvec, domega, dq)
+    else:
+        _wall(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, gvec, domega, dq)

@@ -12,7 +12,7 @@ import numpy as np
 from numba import njit
 
 from .eos import primitives
-from .fluxes import interface_fluxes, same_phase_fluxes, wall_loop
+from .fluxes import interface_fluxes, same_phase_fluxes, wall_fluxes
 from .muscl import primitive_gradients
 from .neighbours import classify_pairs, find_pairs, pair_class_lists
 from .renormalisation import (correction_matrices, pair_vectors_plain,
@@ -59,13 +59,13 @@ def rhs(y, phase, eos, walls, gvec, eta, sw, rho, u, p, c, h, dy):
     dm = dy[d + 1]
     dq = dy[d + 2:]
     same_phase_fluxes(sw[SW_SAME_VARIANT], same, pi, pj, rr, ee, av, omegae, rhoe, ue, pe,
-                      ce, v0e, phasee, eos, grad, dm, domega, dq)
+                      ce, v0e, phasee, eos, grad, gvec, dm, domega, dq)
     if sw[SW_INTERFACE]:
-        interface_fluxes(sw[SW_RIEMANN], mixed, pi, pj, ee, av, omegae, rhoe, ue, pe, ce,
-                         v0e, phasee, eos, domega, dq)
+        interface_fluxes(sw[SW_RIEMANN], sw[SW_GRAVITY], mixed, pi, pj, rr, ee, av, omegae,
+                         rhoe, ue, pe, ce, v0e, phasee, eos, gvec, domega, dq)
     if sw[SW_WALLS]:
-        wall_loop(wall, pi, pj, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos,
-                  domega, dq)
+        wall_fluxes(sw[SW_GRAVITY], wall, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e,
+                    phasee, eos, gvec, domega, dq)
     if sw[SW_GRAVITY]:
         for a in range(d):
             if gvec[a] != 0.0:
