@@ -1,4 +1,4 @@
-"""Command-line interface: ``sphimpact run``, ``sphimpact scenes``.
+"""Command-line interface: ``sphimpact run``, ``sphimpact scenes``, ``sphimpact sweep``.
 
 ``cli`` is the click group; other modules add their commands to it
 (``sweep``, ``report``) with ``@cli.command()`` / ``cli.add_command``.
@@ -319,6 +319,55 @@ def scenes(name: str | None, as_toml: bool, overrides: tuple[str, ...]) -> None:
     click.echo("Built-in scenes (run one with `sphimpact run NAME`, "
                "print its TOML with `sphimpact scenes --toml NAME`):\n")
     click.echo("\n\n".join(blocks))
+
+
+# --------------------------------------------------------------------------
+# sweep
+# --------------------------------------------------------------------------
+
+@cli.command(context_settings=_CONTEXT)
+@click.argument("campaign", metavar="CAMPAIGN")
+@click.option("--out", "out", metavar="DIR", default=None,
+              help="Sweep directory (default: sweeps/<campaign name>).")
+@click.option("--dry-run", is_flag=True, help="Print the expanded calculation matrix and stop.")
+@click.option("--force", is_flag=True, help="Recompute runs that are already complete.")
+@click.option("--quiet", "-q", is_flag=True, help="No progress bar.")
+def sweep(campaign: str, out: str | None, dry_run: bool, force: bool, quiet: bool) -> None:
+    """Run a campaign (calculation matrix) into a sweep directory.
+
+    CAMPAIGN is a campaign TOML file (see campaigns/). Each run is stored once
+    as runs/<run id>.nc (content hash of the resolved scene and code version)
+    and summarised in index.csv; re-running skips complete runs. Under
+    `mpiexec -n N sphimpact sweep ...` the runs are spread over the ranks.
+    """
+    from sphimpact.campaign import load_campaign
+    from sphimpact.sweep import check_output_dir, dry_run_table, mpi_comm
+    from sphimpact.sweep import sweep as run_sweep
+
+    camp = load_campaign(campaign)
+    out_dir = Path(out) if out else Path("sweeps") / camp.name
+    if dry_run:
+        import pandas as pd
+        table = dry_run_table(camp, out_dir if out_dir.exists() else None)
+        cols = [c for c in ("case", "law", "scale", "rho_gas", "rho_liquid", "density_ratio",
+                            "c_gas", "c_liquid", "p0", "impact_number", "printed_impact_number",
+                            "dx", "run_id", "status")
+                if c in table.columns]
+        table = table.rename(columns={"impact_number": "S", "printed_impact_number": "S_printed"})
+        cols = [{"impact_number": "S", "printed_impact_number": "S_printed"}.get(c, c) for c in cols]
+        with pd.option_context("display.width", 200, "display.max_columns", 30):
+            click.echo(table[cols].to_string(index=False, float_format=lambda v: f"{v:.6g}"))
+        return
+    comm = mpi_comm()
+    if comm is None or comm.Get_rank() == 0:
+        check_output_dir(out_dir)
+    t0 = time.perf_counter()
+    index = run_sweep(camp, out_dir, force=force, progress=not quiet, comm=comm)
+    if comm is None or comm.Get_rank() == 0:
+        counts = index["status"].value_counts().to_dict()
+        click.echo(f"{camp.name}: {len(index)} runs in {out_dir} "
+                   f"({', '.join(f'{v} {k}' for k, v in sorted(counts.items()))}), "
+                   f"{time.perf_counter() - t0:.1f} s; index: {out_dir / 'index.csv'}")
 
 
 # --------------------------------------------------------------------------

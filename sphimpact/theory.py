@@ -128,6 +128,21 @@ def _scale_ratio(ratio) -> float:
     return _positive("ratio", ratio)
 
 
+def froude_factors(ratio: float, law: str) -> dict:
+    """Multipliers taking a full-scale case to model scale 1/``ratio``
+    (PHYSICS.md §3), per kind of quantity: lengths /λ, times and velocities
+    /√λ under both laws (g kept); sound speeds /√λ and pressures /λ under
+    complete Froude scaling only (same fluids under partial scaling)."""
+    ratio = _scale_ratio(ratio)
+    if law not in SCALING_LAWS:
+        raise InputError("law", f"must be one of {SCALING_LAWS}, got {law!r}")
+    root = math.sqrt(ratio)
+    cfs = law == "cfs"
+    return {"length": 1.0 / ratio, "time": 1.0 / root, "velocity": 1.0 / root,
+            "sound_speed": 1.0 / root if cfs else 1.0, "pressure": 1.0 / ratio if cfs else 1.0,
+            "density": 1.0}
+
+
 def froude_scale_case(case: dict, ratio: float, law: str) -> dict:
     """Froude-scale a flat case description to model scale 1/``ratio``.
 
@@ -145,20 +160,19 @@ def froude_scale_case(case: dict, ratio: float, law: str) -> dict:
     unchanged. ``scale`` is set to ``case.get("scale", 1) / ratio`` (1/ratio
     for a full-scale input) and ``scaling_law`` to ``law``.
     """
+    f = froude_factors(ratio, law)
     ratio = _scale_ratio(ratio)
-    if law not in SCALING_LAWS:
-        raise InputError("law", f"must be one of {SCALING_LAWS}, got {law!r}")
     if not isinstance(case.get("lengths"), dict):
         raise InputError("case.lengths", "must be a dict of name -> length in metres")
     out = copy.deepcopy(case)
-    out["lengths"] = {k: float(v) / ratio for k, v in case["lengths"].items()}
+    out["lengths"] = {k: float(v) * f["length"] for k, v in case["lengths"].items()}
     if case.get("t_end") is not None:
-        out["t_end"] = float(case["t_end"]) / math.sqrt(ratio)
+        out["t_end"] = float(case["t_end"]) * f["time"]
     if law == "cfs":
         for key in ("c_gas", "c_liquid"):
             if key not in case:
                 raise InputError(f"case.{key}", "is required for complete Froude scaling")
-            out[key] = float(case[key]) / math.sqrt(ratio)
+            out[key] = float(case[key]) * f["sound_speed"]
     out["scale"] = float(case.get("scale", 1.0)) / ratio
     out["scaling_law"] = law
     return out

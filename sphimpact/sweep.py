@@ -1,0 +1,223 @@
+"""`sphimpact sweep`: run a campaign's calculation matrix, resumable, over MPI.
+
+Layout of a sweep directory:
+    runs/<run_id>.nc   one file per run, written atomically (store.write_run);
+                       a run is done when its file is complete (store.is_complete)
+    index.csv          parameters, status, costs and first peak of every run,
+                       rebuilt from the run files after every sweep
+
+Resuming: runs whose file is complete or marked failed are skipped
+(``force`` redoes them); truncated or corrupt files are recomputed; stale
+temporary files of a killed sweep are removed at start.
+
+MPI: under ``mpiexec -n N`` the runs are handed out dynamically (a shared
+counter in an MPI window, fetch-and-add), most expensive first, so each run
+is computed by exactly one rank; results equal the serial ones (every run is
+deterministic and independent). Plain ``sphimpact sweep`` needs no launcher.
+"""
+from __future__ import annotations
+
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from .campaign import Campaign, Run
+from .errors import InputError, SimulationFailure
+
+MPI_ENV = ("PMI_SIZE", "PMI_RANK", "OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "MPI_LOCALNRANKS")
+
+
+def mpi_comm():
+    """COMM_WORLD when launched by an MPI launcher with more than one rank, else None."""
+    if not any(k in os.environ for k in MPI_ENV):
+        return None
+    from mpi4py import MPI
+    comm = MPI.COMM_WORLD
+    return comm if comm.Get_size() > 1 else None
+
+
+def run_path(out: Path, run: Run) -> Path:
+    return out / "runs" / f"{run.run_id}.nc"
+
+
+def check_output_dir(out: Path) -> None:
+    """Fail before any computing if the sweep directory cannot be written."""
+    try:
+        (out / "runs").mkdir(parents=True, exist_ok=True)
+        probe = out / "runs" / f".write-test-{os.getpid()}"
+        probe.write_text("")
+        probe.unlink()
+    except OSError as exc:
+        raise InputError("--out", f"cannot write to {out} ({exc.strerror or exc}); "
+                                  "choose a writable directory") from None
+
+
+def run_state(out: Path, run: Run) -> str:
+    """"complete", "failed" or "pending" (missing, truncated or corrupt file)."""
+    from .store import is_complete
+    path = run_path(out, run)
+    if not path.exists():
+        return "pending"
+    if is_complete(path):
+        return "complete"
+    try:
+        import netCDF4
+        with netCDF4.Dataset(path) as nc:
+            if getattr(nc, "status", "") == "failed" and "probe_pressure" in nc.variables:
+                return "failed"
+    except Exception:
+        pass
+    return "pending"
+
+
+def estimated_cost(run: Run) -> float:
+    """Particle-steps estimate: n (L/dx)^d times t_end c_max / (cfl eta dx)."""
+    sc = run.scene
+    dx = sc.get("numerics.dx")
+    cmax = max(ph["c0"] for ph in sc.data["phases"].values())
+    length = sum(v for v in sc.data["geometry"].values()
+                 if isinstance(v, float) and not isinstance(v, bool))
+    n = (length / dx) ** sc.dim
+    steps = sc.get("numerics.t_end") * cmax / (sc.get("numerics.cfl") * sc.get("numerics.eta") * dx)
+    return n * steps
+
+
+def compute_run(out: Path, run: Run) -> str:
+    """Simulate one run and store it; returns its status."""
+    from .engine import simulate
+    from .store import write_run
+    path = run_path(out, run)
+    try:
+        result = simulate(run.scene)
+    except SimulationFailure as exc:
+        write_run(exc.result, path)
+        print(f"sphimpact sweep: {run.name}: {exc}", file=sys.stderr)
+        return "failed"
+    write_run(result, path)
+    return "complete"
+
+
+def _clean_stale(out: Path) -> None:
+    for f in (out / "runs").glob(".*.tmp-*"):
+        try:
+            f.unlink()
+        except OSError:
+            pass
+
+
+def _dynamic_schedule(comm, order, work):
+    """Hand out the runs in ``order`` to the ranks through a fetch-and-add counter."""
+    from mpi4py import MPI
+    itemsize = MPI.INT64_T.Get_size()
+    win = MPI.Win.Allocate(itemsize if comm.Get_rank() == 0 else 0, itemsize, comm=comm)
+    if comm.Get_rank() == 0:
+        win.Lock(0, MPI.LOCK_EXCLUSIVE)
+        win.Put(np.zeros(1, np.int64), 0)
+        win.Unlock(0)
+    comm.Barrier()
+    one = np.ones(1, np.int64)
+    got = np.zeros(1, np.int64)
+    try:
+        while True:
+            win.Lock(0, MPI.LOCK_SHARED)
+            win.Fetch_and_op(one, got, 0, 0, MPI.SUM)
+            win.Unlock(0)
+            k = int(got[0])
+            if k >= len(order):
+                break
+            work(order[k])
+    finally:
+        comm.Barrier()
+        win.Free()
+
+
+def sweep(campaign: Campaign, out, force: bool = False, progress: bool = True,
+          comm=None) -> pd.DataFrame:
+    """Run every pending run of the campaign into ``out``; returns the index."""
+    out = Path(out)
+    rank = comm.Get_rank() if comm is not None else 0
+    if rank == 0:
+        check_output_dir(out)
+        _clean_stale(out)
+    if comm is not None:
+        comm.Barrier()
+    states = {r.run_id: run_state(out, r) for r in campaign.runs}
+    todo = [r for r in campaign.runs if force or states[r.run_id] == "pending"]
+    # unique by run id (two identical cases are one run), most expensive first
+    uniq = {}
+    for r in todo:
+        uniq.setdefault(r.run_id, r)
+    order = sorted(uniq.values(), key=estimated_cost, reverse=True)
+
+    def work(run):
+        t0 = time.perf_counter()
+        status = compute_run(out, run)
+        if comm is not None:
+            print(f"rank {rank}: {run.name} {status} ({time.perf_counter() - t0:.1f} s)",
+                  file=sys.stderr, flush=True)
+        return status
+
+    if comm is None:
+        bar = None
+        if progress and order:
+            from tqdm import tqdm
+            bar = tqdm(total=len(order), desc=campaign.name, unit="run", file=sys.stderr)
+        for run in order:
+            if bar is not None:
+                bar.set_postfix_str(run.name)
+            work(run)
+            if bar is not None:
+                bar.update()
+        if bar is not None:
+            bar.close()
+    else:
+        try:
+            _dynamic_schedule(comm, order, work)
+        except Exception as exc:  # a rank that fails takes the sweep down, cleanly
+            print(f"sphimpact sweep: rank {rank} failed: {exc}; aborting "
+                  "(rerun the same command to resume)", file=sys.stderr, flush=True)
+            comm.Abort(1)
+    index = None
+    if rank == 0:
+        index = build_index(campaign, out)
+    if comm is not None:
+        index = comm.bcast(index, root=0)
+    return index
+
+
+def build_index(campaign: Campaign, out) -> pd.DataFrame:
+    """index.csv from the run files (the files are the truth), written atomically."""
+    from .analysis import summary
+    from .store import read_run
+    out = Path(out)
+    rows = []
+    for run in campaign.runs:
+        row = run.parameters()
+        path = run_path(out, run)
+        row["file"] = str(path.relative_to(out))
+        state = run_state(out, run)
+        row["status"] = state
+        if state in ("complete", "failed"):
+            ds = read_run(path)
+            row.update(summary(ds))
+            ds.close()
+        rows.append(row)
+    index = pd.DataFrame(rows)
+    tmp = out / f".index.csv.tmp-{os.getpid()}"
+    index.to_csv(tmp, index=False, float_format="%.10g")
+    os.replace(tmp, out / "index.csv")
+    return index
+
+
+def dry_run_table(campaign: Campaign, out=None) -> pd.DataFrame:
+    rows = []
+    for run in campaign.runs:
+        row = run.parameters()
+        if out is not None:
+            row["status"] = run_state(Path(out), run)
+        rows.append(row)
+    return pd.DataFrame(rows)
