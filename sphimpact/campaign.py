@@ -59,7 +59,8 @@ class Run:
         """The row of the calculation matrix (what --dry-run prints)."""
         return {"case": self.name, "base_case": self.base_case, "law": self.law,
                 "scale": self.scene.get("scene.scale"), **scene_quantities(self.scene),
-                **self.axes, **{f"printed_{k}": v for k, v in self.printed.items()},
+                **{f"axis_{k}": v for k, v in self.axes.items()},
+                **{f"printed_{k}": v for k, v in self.printed.items()},
                 "run_id": self.run_id}
 
 
@@ -137,6 +138,9 @@ def _printed_tolerance(printed) -> float:
 
 
 def check_expect(run: Run, expect: dict, field_prefix: str) -> None:
+    if not isinstance(expect, dict):
+        raise InputError(field_prefix, "must be a table of quantity = printed value, "
+                                       "e.g. expect = { impact_number = \"1.01\" }")
     quantities = scene_quantities(run.scene)
     run.printed.update(expect)
     for key, printed in expect.items():
@@ -149,6 +153,10 @@ def check_expect(run: Run, expect: dict, field_prefix: str) -> None:
                 raise InputError(f"{field_prefix}.{key}",
                                  "unknown quantity; use one of "
                                  f"{', '.join(sorted(quantities))} or a dotted scene key") from None
+        if isinstance(value, bool) or not isinstance(value, (int, float)):
+            raise InputError(f"{field_prefix}.{key}",
+                             f"is not a number in case {run.name} ({value!r}); a printed value "
+                             "can only be checked against a number") from None
         try:
             target = float(printed)
         except (TypeError, ValueError):
@@ -201,7 +209,11 @@ def expand(doc: dict, path: Path | None = None) -> Campaign:
     _check_keys(doc, CAMPAIGN_KEYS, "campaign file")
     head = _table(doc, "campaign", "campaign")
     _check_keys(head, {"name", "description", "base"}, "campaign")
-    name = head.get("name") or (path.stem if path else "campaign")
+    name = head.get("name", path.stem if path else "campaign")
+    if not isinstance(name, str) or not name:
+        raise InputError("campaign.name", "must be a non-empty string (it names the sweep directory)")
+    if not isinstance(head.get("description", ""), str):
+        raise InputError("campaign.description", "must be a string")
     base = head.get("base", "gas_column_1d")
     if path is not None and (path.parent / str(base)).is_file():
         base = str(path.parent / base)
@@ -213,6 +225,8 @@ def expand(doc: dict, path: Path | None = None) -> Campaign:
     if not isinstance(axes, list):
         raise InputError("axis", "must be an array of tables [[axis]]")
     for k, ax in enumerate(axes):
+        if not isinstance(ax, dict):
+            raise InputError(f"axis[{k}]", "must be a table: [[axis]] key = \"numerics.dx\", values = [...]")
         _check_keys(ax, AXIS_KEYS, f"axis[{k}]")
         if "key" not in ax or not isinstance(ax.get("values"), list) or not ax["values"]:
             raise InputError(f"axis[{k}]", "needs key = \"dotted.scene.key\" and a non-empty values list")
@@ -237,11 +251,10 @@ def expand(doc: dict, path: Path | None = None) -> Campaign:
             scene = load_scene(base, overrides)
         except InputError as exc:
             raise InputError(f"{field_name} ({cname}): {exc.field}", exc.message) from None
-        run = Run(cname, scene, cname)
-        check_expect(run, case.get("expect", {}), f"{field_name}.expect")
+        expect = case.get("expect", {})
         for combo in itertools.product(*[ax["values"] for ax in axes]):
             if not axes:
-                variant = run
+                variant = Run(cname, scene, cname)
             else:
                 labels = {ax.get("label", ax["key"].split(".")[-1]): v for ax, v in zip(axes, combo)}
                 vname = cname + "".join(f"_{lab}{val:g}" if isinstance(val, float) else f"_{lab}{val}"
@@ -257,7 +270,8 @@ def expand(doc: dict, path: Path | None = None) -> Campaign:
             if variant.name in seen:
                 raise InputError(f"{field_name}.name", f"duplicate case name {variant.name!r}")
             seen.add(variant.name)
-            variant.printed = dict(run.printed)
+            # the printed values must hold for every variant the case expands into
+            check_expect(variant, expect, f"{field_name}.expect")
             base_runs.append((k, variant))
 
     runs = [r for _, r in base_runs]
@@ -265,14 +279,36 @@ def expand(doc: dict, path: Path | None = None) -> Campaign:
     if scaling:
         _check_keys(scaling, SCALING_KEYS, "scaling")
         ratio = scaling.get("ratio")
-        if isinstance(ratio, bool) or not isinstance(ratio, (int, float)) or not ratio > 1:
+        if (isinstance(ratio, bool) or not isinstance(ratio, (int, float))
+                or not math.isfinite(ratio) or not ratio > 1):
             raise InputError("scaling.ratio", "must be a number > 1 (model length = full length / ratio)")
         laws = scaling.get("laws", list(SCALING_LAWS))
+        if not isinstance(laws, list) or not laws:
+            raise InputError("scaling.laws", "must be a list of laws, e.g. laws = [\"pfs\", \"cfs\"]")
         for law in laws:
             if law not in SCALING_LAWS:
                 raise InputError("scaling.laws", f"unknown law {law!r}; use {', '.join(SCALING_LAWS)}")
         names = scaling.get("names", {})
+        if not isinstance(names, dict):
+            raise InputError("scaling.names", "must be a table of law = \"name pattern\", "
+                                              "e.g. names = { cfs = \"CFS{index}\" }")
+        for law, pattern in names.items():
+            if law not in SCALING_LAWS:
+                raise InputError(f"scaling.names.{law}", f"unknown law; use {', '.join(SCALING_LAWS)}")
+            try:
+                if not isinstance(pattern, str) or not pattern.format(index=1, name="R1", law=law):
+                    raise ValueError
+            except (KeyError, IndexError, ValueError, AttributeError):
+                raise InputError(f"scaling.names.{law}",
+                                 f"bad name pattern {pattern!r}; use a string with the "
+                                 "placeholders {index}, {name} and {law}") from None
         expects = scaling.get("expect", {})
+        if not isinstance(expects, dict):
+            raise InputError("scaling.expect", "must be a table of [scaling.expect.<derived name>] tables")
+        for dname, table in expects.items():
+            if not isinstance(table, dict):
+                raise InputError(f"scaling.expect.{dname}", "must be a table of quantity = printed value")
+        derived = set()
         for law in laws:
             for k, run in base_runs:
                 pattern = names.get(law, "{name}_" + law)
@@ -281,11 +317,14 @@ def expand(doc: dict, path: Path | None = None) -> Campaign:
                 if dname in seen:
                     raise InputError("scaling.names", f"derived case name {dname!r} clashes")
                 seen.add(dname)
+                derived.add(dname)
                 scene = froude_scaled(run.scene, float(ratio), law, dname)
                 runs.append(Run(dname, scene, run.base_case, law, dict(run.axes)))
         for dname in expects:
-            if dname not in seen:
-                raise InputError(f"scaling.expect.{dname}", "names no derived case")
+            if dname not in derived:
+                raise InputError(f"scaling.expect.{dname}", "names no derived case"
+                                 + ("; a scale-1 case's printed values go in its [[case]] expect"
+                                    if dname in seen else ""))
         for run in runs:
             if run.name in expects:
                 check_expect(run, expects[run.name], f"scaling.expect.{run.name}")

@@ -371,6 +371,31 @@ def sweep(campaign: str, out: str | None, dry_run: bool, force: bool, quiet: boo
 
 
 # --------------------------------------------------------------------------
+# report
+# --------------------------------------------------------------------------
+
+@cli.command(context_settings=_CONTEXT)
+@click.argument("dirs", nargs=-1, required=True, metavar="DIR [DIR ...]")
+@click.option("--out", "out", metavar="DIR", default=None,
+              help="Report directory (default: reports/<name of the first DIR>); "
+                   "built aside and renamed over an older report at the end.")
+@click.option("--quiet", "-q", is_flag=True, help="No summary line.")
+def report(dirs: tuple[str, ...], out: str | None, quiet: bool) -> None:
+    """Build an HTML report (figures + CSV tables) from sweep directories.
+
+    Each DIR is a directory written by `sphimpact sweep` (runs/*.nc and
+    index.csv). The report directory gets index.html, PNG figures and CSV
+    tables (no netCDF copied; open index.html in a browser).
+    """
+    from sphimpact.report import build_report
+
+    page = build_report(list(dirs), out)
+    if not quiet:
+        n = sum(1 for f in page.parent.rglob("*") if f.is_file())
+        click.echo(f"wrote {page} ({n} files)")
+
+
+# --------------------------------------------------------------------------
 # entry point
 # --------------------------------------------------------------------------
 

@@ -10,10 +10,13 @@ Resuming: runs whose file is complete or marked failed are skipped
 (``force`` redoes them); truncated or corrupt files are recomputed; stale
 temporary files of a killed sweep are removed at start.
 
-MPI: under ``mpiexec -n N`` the runs are handed out dynamically (a shared
-counter in an MPI window, fetch-and-add), most expensive first, so each run
-is computed by exactly one rank; results equal the serial ones (every run is
-deterministic and independent). Plain ``sphimpact sweep`` needs no launcher.
+MPI: under ``mpiexec -n N`` the runs are handed out dynamically, most
+expensive first: each rank claims the next unclaimed run by creating a claim
+file atomically (O_EXCL), so each run is computed by exactly one rank and no
+rank waits on another (an MPI one-sided counter would stall while its owner
+computes, as MPI gives no asynchronous progress by default). Results equal
+the serial ones (every run is deterministic and independent). Plain
+``sphimpact sweep`` needs no launcher.
 """
 from __future__ import annotations
 
@@ -28,7 +31,8 @@ import pandas as pd
 from .campaign import Campaign, Run
 from .errors import InputError, SimulationFailure
 
-MPI_ENV = ("PMI_SIZE", "PMI_RANK", "OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "MPI_LOCALNRANKS")
+MPI_ENV = ("PMI_SIZE", "PMI_RANK", "OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "MPI_LOCALNRANKS",
+           "SLURM_PROCID")
 
 
 def mpi_comm():
@@ -102,37 +106,38 @@ def compute_run(out: Path, run: Run) -> str:
 
 
 def _clean_stale(out: Path) -> None:
-    for f in (out / "runs").glob(".*.tmp-*"):
+    """Temporary files and claims left by a killed sweep."""
+    runs = out / "runs"
+    stale = list(runs.glob(".*.tmp-*")) + list(runs.glob(".*.claim")) + list(out.glob(".index.csv.tmp-*"))
+    for f in stale:
         try:
             f.unlink()
         except OSError:
             pass
 
 
-def _dynamic_schedule(comm, order, work):
-    """Hand out the runs in ``order`` to the ranks through a fetch-and-add counter."""
-    from mpi4py import MPI
-    itemsize = MPI.INT64_T.Get_size()
-    win = MPI.Win.Allocate(itemsize if comm.Get_rank() == 0 else 0, itemsize, comm=comm)
-    if comm.Get_rank() == 0:
-        win.Lock(0, MPI.LOCK_EXCLUSIVE)
-        win.Put(np.zeros(1, np.int64), 0)
-        win.Unlock(0)
-    comm.Barrier()
-    one = np.ones(1, np.int64)
-    got = np.zeros(1, np.int64)
+def _claim(out: Path, run: Run) -> bool:
+    """Atomically claim a run for this process (O_EXCL file creation, safe on
+    shared file systems); False if another rank has it."""
+    path = out / "runs" / f".{run.run_id}.claim"
     try:
-        while True:
-            win.Lock(0, MPI.LOCK_SHARED)
-            win.Fetch_and_op(one, got, 0, 0, MPI.SUM)
-            win.Unlock(0)
-            k = int(got[0])
-            if k >= len(order):
-                break
-            work(order[k])
-    finally:
-        comm.Barrier()
-        win.Free()
+        fd = os.open(path, os.O_CREAT | os.O_EXCL | os.O_WRONLY, 0o644)
+    except FileExistsError:
+        return False
+    with os.fdopen(fd, "w") as fh:
+        fh.write(f"{os.getpid()}\n")
+    return True
+
+
+def _dynamic_schedule(comm, out: Path, order, work):
+    """Each rank walks the runs in ``order`` (most expensive first) and
+    computes those it claims first: dynamic load balancing with no rank
+    idling as a master and no reliance on MPI progress while ranks compute."""
+    comm.Barrier()
+    for run in order:
+        if _claim(out, run):
+            work(run)
+    comm.Barrier()
 
 
 def sweep(campaign: Campaign, out, force: bool = False, progress: bool = True,
@@ -140,8 +145,11 @@ def sweep(campaign: Campaign, out, force: bool = False, progress: bool = True,
     """Run every pending run of the campaign into ``out``; returns the index."""
     out = Path(out)
     rank = comm.Get_rank() if comm is not None else 0
+    # every rank checks (same file system, same verdict) before the first
+    # collective: a bad --out then stops all ranks, instead of rank 0 exiting
+    # while the others wait in the barrier below forever
+    check_output_dir(out)
     if rank == 0:
-        check_output_dir(out)
         _clean_stale(out)
     if comm is not None:
         comm.Barrier()
@@ -176,13 +184,14 @@ def sweep(campaign: Campaign, out, force: bool = False, progress: bool = True,
             bar.close()
     else:
         try:
-            _dynamic_schedule(comm, order, work)
+            _dynamic_schedule(comm, out, order, work)
         except Exception as exc:  # a rank that fails takes the sweep down, cleanly
             print(f"sphimpact sweep: rank {rank} failed: {exc}; aborting "
                   "(rerun the same command to resume)", file=sys.stderr, flush=True)
             comm.Abort(1)
     index = None
     if rank == 0:
+        _clean_stale(out)
         index = build_index(campaign, out)
     if comm is not None:
         index = comm.bcast(index, root=0)
