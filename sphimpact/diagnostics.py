@@ -11,7 +11,7 @@ run going unstable.
 import numpy as np
 from numba import njit
 
-from .eos import RHO0, C0, GAMMA, PREF, eos_internal_energy
+from .eos import internal_energy_table
 from .kernels import kernel_w
 
 PROBE_METHOD = "shepard"
@@ -47,6 +47,7 @@ def record(y, phase, eos, rho, p, h, grav, probe_pts, lo, hi, col):
     ke = 0.0
     pe = 0.0
     ie = 0.0
+    et = internal_energy_table(eos)   # eos_internal_energy, its constants per phase
     status = 0
     bad = -1
     for i in range(n):
@@ -58,8 +59,8 @@ def record(y, phase, eos, rho, p, h, grav, probe_pts, lo, hi, col):
             q2 += y[d + 2 + a, i] ** 2
         ke += 0.5 * q2 / m
         pe += m * grav * y[d - 1, i]
-        ie += m * eos_internal_energy(rho[i], eos[ph, RHO0], eos[ph, C0], eos[ph, GAMMA],
-                                      eos[ph, PREF])
+        r = rho[i]
+        ie += m * (et[ph, 0] * (et[ph, 1] - 1.0 / r) + et[ph, 2] * (r ** et[ph, 4] - et[ph, 3]))
         if status == 0:
             ok = np.isfinite(m) and np.isfinite(y[d, i]) and np.isfinite(q2)
             if not ok:

@@ -1,11 +1,13 @@
 """The engine: assembled per scene from its active effects, then stepped.
 
     scene --(setups)--> particles --(Engine)--> switches for rhs.py
-          --(integrator.advance)--> steps, probes and diagnostics --> RunResult
+          --(rhs.stepper)--> steps, probes and diagnostics --> RunResult
 
 The Engine decides which effects are active (scene.implied_effects, minus
-``[effects] disable``) and turns them into the stage switches of rhs.py; the
-compiled stepper runs until the next snapshot, then Python stores it.
+``[effects] disable``) and turns them into the stage switches of rhs.py,
+which compile into the stepper of that effect set; the stepper runs until the
+next snapshot, then Python stores it. The Engine keeps the work arrays and
+the Verlet neighbour list between calls.
 """
 from __future__ import annotations
 
@@ -18,11 +20,12 @@ from .diagnostics import FAILURE_QUANTITY, PROBE_METHOD, record
 from .eos import primitives
 from .errors import InputError, SimulationFailure
 from .fluxes import RIEMANN_SOLVERS, same_phase_variant
-from .integrator import INTEGRATORS, advance, table_arrays, time_step
+from .integrator import INTEGRATORS, table_arrays, time_step
 from .muscl import LIMITERS
+from .neighbours import dim_tag, empty_neighbour_state
 from .result import RunResult
-from .rhs import (N_SWITCHES, SW_GRAVITY, SW_INTERFACE, SW_MUSCL, SW_RENORM, SW_RIEMANN,
-                  SW_SAME_VARIANT, SW_WALLS, rhs)
+from .rhs import (MODE_ADVANCE, MODE_RHS, N_SWITCHES, SW_GRAVITY, SW_INTERFACE, SW_MUSCL,
+                  SW_RENORM, SW_RIEMANN, SW_SAME_VARIANT, SW_WALLS, stepper_for, workspace)
 from .setups import build
 
 
@@ -73,17 +76,41 @@ class Engine:
         self.h = np.empty(n)
         self.probe_pts = np.array([pr.point for pr in setup.probes], dtype=float).reshape(
             len(setup.probes), d)
+        self.kernel = stepper_for(sw)          # compiled on first use (or loaded from cache)
+        self.nl = empty_neighbour_state(d, n)  # Verlet list, kept between calls
+        self.dtag = dim_tag(d)                 # compiles the stepper for this dimension
+        n_col = 2 + len(setup.probes) + setup.eos.shape[0] + 3
+        self.ws = workspace(d, n, len(self.table.b), n_col, bool(sw[SW_RENORM]),
+                            bool(sw[SW_MUSCL]))
+        self.n_pairs = 0
+        self._nobuf = np.zeros((n_col, 1))
+        self._nody = np.zeros((2 * d + 2, 0))
 
     def primitives(self, y):
         primitives(y, self.setup.phase, self.setup.eos, self.eta,
                    self.rho, self.u, self.p, self.c, self.h)
 
+    def _call(self, mode, y, t, t_end, t_stop, dt_min, buf, nstep, dy):
+        su = self.setup
+        out = self.kernel(mode, y, t, t_end, t_stop, dt_min, self.cfl, self.grav, self.rk_a,
+                          self.rk_b, su.phase, su.eos, self.walls, self.gvec, self.eta,
+                          self.probe_pts, su.domain_lo, su.domain_hi, buf, nstep, self.nl,
+                          self.ws, dy, self.dtag)
+        self.nl = out[5]
+        self.n_pairs = int(out[4])
+        return out[:5]
+
     def rhs(self, y):
         """dY/dt for the packed state y (also sets self.n_pairs)."""
+        y = np.ascontiguousarray(y, dtype=float)
         dy = np.empty_like(y)
-        self.n_pairs = rhs(y, self.setup.phase, self.setup.eos, self.walls, self.gvec,
-                           self.eta, self.switches, self.rho, self.u, self.p, self.c, self.h, dy)
+        self._call(MODE_RHS, y, 0.0, 0.0, 0.0, 0.0, self._nobuf, 0, dy)
         return dy
+
+    @property
+    def n_builds(self):
+        """How many times the Verlet list has been built."""
+        return int(self.nl[4][5])
 
     def dt(self, y):
         self.primitives(y)
@@ -96,10 +123,9 @@ class Engine:
                       self.probe_pts, su.domain_lo, su.domain_hi, col)
 
     def advance(self, y, t, t_end, t_stop, dt_min, buf, nstep):
-        su = self.setup
-        return advance(y, t, t_end, t_stop, dt_min, self.cfl, self.grav, self.rk_a, self.rk_b,
-                       su.phase, su.eos, self.walls, self.gvec, self.eta, self.switches,
-                       self.probe_pts, su.domain_lo, su.domain_hi, buf, nstep)
+        """RK steps until t_stop (see rhs.stepper); returns (t, nstep, status,
+        bad_particle, n_pairs)."""
+        return self._call(MODE_ADVANCE, y, t, t_end, t_stop, dt_min, buf, nstep, self._nody)
 
     def snapshot(self, y):
         d = self.d
@@ -134,9 +160,10 @@ def simulate(scene, progress=None) -> RunResult:
     dt0 = engine.dt(y)
     buf = np.empty((ncol, 2))
     buf[:2, 0] = 0.0
-    engine.record(y, buf[2:, 0])
+    col = np.empty(ncol - 2)
+    engine.record(y, col)
+    buf[2:, 0] = col
     engine.advance(y.copy(), 0.0, t_end, 0.0, 0.0, buf.copy(), 0)  # compiles, no step
-    engine.rhs(y)
     compile_time = time.perf_counter() - t_c
 
     t_w = time.perf_counter()

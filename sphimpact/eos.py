@@ -39,6 +39,22 @@ def eos_sound_speed(rho, rho0, c0, gamma):
     return c0 * (rho / rho0) ** (0.5 * (gamma - 1.0))
 
 
+@njit(cache=True, error_model="numpy")
+def eos_density_sound(p, rho0, c0, k, inv_gamma, pref):
+    """(rho(p), c(rho(p))) with one power, given K = rho0 c0^2/gamma and
+    1/gamma computed as in eos_density: with a = (p - p_ref)/K + 1 =
+    (rho/rho0)^gamma, rho = rho0 a^(1/gamma) (eos_density, bitwise) and
+    c = c0 (rho/rho0)^((gamma-1)/2) = c0 sqrt(a / a^(1/gamma)) (equal to
+    eos_sound_speed to round-off). Below the cavitation limit: (0, 0)."""
+    a = (p - pref) / k + 1.0
+    # written without a branch (selects), so that the callers' loops stay
+    # branch-free; a NaN pressure gives NaN
+    am = 0.0 if a <= 0.0 else a
+    t = am ** inv_gamma
+    c = c0 * np.sqrt(am / t) if not t <= 0.0 else 0.0
+    return rho0 * t, c
+
+
 @njit(cache=True)
 def eos_internal_energy(rho, rho0, c0, gamma, pref):
     """Barotropic specific internal energy e(rho) = int_{rho0}^{rho} p/r^2 dr (J/kg),
@@ -46,6 +62,25 @@ def eos_internal_energy(rho, rho0, c0, gamma, pref):
     k = rho0 * c0 * c0 / gamma
     return (pref - k) * (1.0 / rho0 - 1.0 / rho) + k / (rho0 ** gamma * (gamma - 1.0)) * (
         rho ** (gamma - 1.0) - rho0 ** (gamma - 1.0))
+
+
+@njit(cache=True)
+def internal_energy_table(eos):
+    """Per phase, the constants of eos_internal_energy computed as there:
+    (p_ref - K, 1/rho0, K/(rho0^gamma (gamma - 1)), rho0^(gamma - 1), gamma - 1),
+    so that e(rho) = t0 (t1 - 1/rho) + t2 (rho^t4 - t3) costs one power."""
+    out = np.empty((eos.shape[0], 5))
+    for q in range(eos.shape[0]):
+        rho0 = eos[q, RHO0]
+        c0 = eos[q, C0]
+        gamma = eos[q, GAMMA]
+        k = rho0 * c0 * c0 / gamma
+        out[q, 0] = eos[q, PREF] - k
+        out[q, 1] = 1.0 / rho0
+        out[q, 2] = k / (rho0 ** gamma * (gamma - 1.0))
+        out[q, 3] = rho0 ** (gamma - 1.0)
+        out[q, 4] = gamma - 1.0
+    return out
 
 
 def phase_table(phases: list[dict]) -> np.ndarray:
@@ -58,7 +93,7 @@ def phase_table(phases: list[dict]) -> np.ndarray:
     return table
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def primitives(y, phase, eos, eta, rho, u, p, c, h):
     """Primitive variables of the packed state y = (x, omega, m, q), rows
     (d, 1, 1, d): rho = m/omega, u = q/m, p(rho), c(rho), h = eta omega^(1/d)."""
@@ -73,6 +108,19 @@ def primitives(y, phase, eos, eta, rho, u, p, c, h):
         rho[i] = r
         for a in range(d):
             u[a, i] = y[d + 2 + a, i] / m
-        p[i] = eos_pressure(r, eos[k, RHO0], eos[k, C0], eos[k, GAMMA], eos[k, PREF])
-        c[i] = eos_sound_speed(r, eos[k, RHO0], eos[k, C0], eos[k, GAMMA])
-        h[i] = eta * om ** inv_d
+        # p = p_ref + K (s^gamma - 1) (as eos_pressure), c = c0 s^((gamma-1)/2)
+        # = c0 sqrt(s^gamma / s) (eos_sound_speed to round-off): one power
+        rho0 = eos[k, RHO0]
+        c0 = eos[k, C0]
+        gam = eos[k, GAMMA]
+        kk = rho0 * c0 * c0 / gam
+        s = r / rho0
+        sg = s ** gam
+        p[i] = eos[k, PREF] + kk * (sg - 1.0)
+        c[i] = c0 * np.sqrt(sg / s)
+        if d == 1:
+            h[i] = eta * om
+        elif d == 2:
+            h[i] = eta * np.sqrt(om)
+        else:
+            h[i] = eta * om ** inv_d

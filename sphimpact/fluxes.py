@@ -17,144 +17,173 @@ For a pair (i, j) with e = e_ij, A = A_ij, w = omega_i omega_j:
 
 Pair terms of fluid pairs are antisymmetric, so mass and momentum are
 conserved to round-off. The loops below are *how* the pairs run (serial
-scatter); each is specialised by a factory for one scheme option set
-(MUSCL, limiter, Riemann solver), so options that are off cost nothing per pair.
+scatter over a range [k0, k1) of the stage pair arrays, see neighbours.py);
+each is specialised by a factory for one scheme option set (MUSCL, limiter,
+Riemann solver, hydrostatic states), so options that are off cost nothing per
+pair, and is compiled per dimension (argument ``dtag``, neighbours.dim_tag).
 """
 from functools import lru_cache
 
 import numpy as np
 from numba import njit
 
-from .eos import RHO0, C0, GAMMA, PREF, eos_density, eos_sound_speed
+from .eos import RHO0, C0, GAMMA, PREF, eos_density_sound
 from .muscl import MINMOD, minmod, van_leer
 from .riemann import acoustic_sample, acoustic_star, exact_sample, exact_star
 
 ACOUSTIC, EXACT = 0, 1
 RIEMANN_SOLVERS = {"acoustic": ACOUSTIC, "exact": EXACT}
+BLOCK = 64  # pairs per block of the same-phase loop (its work arrays stay in L1)
 
 
 @lru_cache(maxsize=None)
 def same_phase_loop(muscl: bool, limiter: int, riemann: int, hydrostatic: bool):
-    """Serial loop over same-phase pairs, specialised for one option set.
+    """Serial loop over the same-phase pairs [k0, k1), specialised for one
+    option set.
+
+    The pairs go by blocks of BLOCK, in two passes: the left/right states of
+    every pair of the block (reconstruction and EOS), then the Riemann problems
+    and the scatter. Each pass is a short loop body whose pairs are
+    independent, so the processor overlaps consecutive pairs (the states of a
+    pair are a long chain: limiter division, power, square root).
 
     ``hydrostatic`` (first order with gravity): the states are carried to the
     pair midpoint along the hydrostatic gradient, p_L = p_i + rho_i g.(x_mid - x_i),
     so that a fluid at rest in equilibrium sees no Riemann wave (well-balanced;
     MUSCL reconstruction does the same through its gradients)."""
 
-    @njit(cache=True)
-    def loop(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad,
-             gvec, dm, domega, dq):
-        d = ee.shape[0]
-        ul = np.empty(d)
-        ur = np.empty(d)
+    @njit(cache=True, error_model="numpy")
+    def loop(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad,
+             gvec, dm, domega, dq, dtag):
+        d = dtag.ndim   # dtag: an array of ndim d, so that d is a compile-time constant
+        # block work arrays: p, rho, c and u of both sides
+        bpl = np.empty(BLOCK)
+        bpr = np.empty(BLOCK)
+        brl = np.empty(BLOCK)
+        brr = np.empty(BLOCK)
+        bcl = np.empty(BLOCK)
+        bcr = np.empty(BLOCK)
+        bul = np.empty((BLOCK, d))
+        bur = np.empty((BLOCK, d))
         uE = np.empty(d)
-        for kk in range(idx.shape[0]):
-            k = idx[kk]
-            i = pi[k]
-            j = pj[k]
-            ph = phasee[i]
-            r = rr[k]
-            if muscl:
-                # reconstruct p and u at the pair midpoint (Van Leer 1979)
-                dp = pe[j] - pe[i]
-                si = 0.0
-                sj = 0.0
-                for a in range(d):
-                    si += grad[i, 0, a] * ee[a, k]
-                    sj += grad[j, 0, a] * ee[a, k]
-                if limiter == MINMOD:
-                    pl = pe[i] + 0.5 * minmod(si * r, dp)
-                    pr = pe[j] - 0.5 * minmod(sj * r, dp)
-                else:
-                    pl = pe[i] + 0.5 * van_leer(si * r, dp)
-                    pr = pe[j] - 0.5 * van_leer(sj * r, dp)
-                for b in range(d):
-                    du = ue[b, j] - ue[b, i]
+        vm = np.empty(d)
+        # per-phase EOS constants, computed as in eos.eos_density
+        kk = np.empty(eos.shape[0])
+        ig = np.empty(eos.shape[0])
+        for q in range(eos.shape[0]):
+            kk[q] = eos[q, RHO0] * eos[q, C0] * eos[q, C0] / eos[q, GAMMA]
+            ig[q] = 1.0 / eos[q, GAMMA]
+        for kb in range(k0, k1, BLOCK):
+            ke = min(kb + BLOCK, k1)
+            # ---- pass 1: the states of the block's pairs ----
+            for k in range(kb, ke):
+                q = k - kb
+                i = pi[k]
+                j = pj[k]
+                r = rr[k]
+                if muscl:
+                    # reconstruct p and u at the pair midpoint (Van Leer 1979)
+                    ph = phasee[i]
+                    dp = pe[j] - pe[i]
                     si = 0.0
                     sj = 0.0
                     for a in range(d):
-                        si += grad[i, 1 + b, a] * ee[a, k]
-                        sj += grad[j, 1 + b, a] * ee[a, k]
+                        si += grad[i, 0, a] * ee[a, k]
+                        sj += grad[j, 0, a] * ee[a, k]
                     if limiter == MINMOD:
-                        ul[b] = ue[b, i] + 0.5 * minmod(si * r, du)
-                        ur[b] = ue[b, j] - 0.5 * minmod(sj * r, du)
+                        pl = pe[i] + 0.5 * minmod(si * r, dp)
+                        pr = pe[j] - 0.5 * minmod(sj * r, dp)
                     else:
-                        ul[b] = ue[b, i] + 0.5 * van_leer(si * r, du)
-                        ur[b] = ue[b, j] - 0.5 * van_leer(sj * r, du)
-                rho0 = eos[ph, RHO0]
-                c0 = eos[ph, C0]
-                gam = eos[ph, GAMMA]
-                pref = eos[ph, PREF]
-                rl = eos_density(pl, rho0, c0, gam, pref)
-                rrho = eos_density(pr, rho0, c0, gam, pref)
-                cl = eos_sound_speed(rl, rho0, c0, gam)
-                cr = eos_sound_speed(rrho, rho0, c0, gam)
-            else:
-                pl = pe[i]
-                pr = pe[j]
-                rl = rhoe[i]
-                rrho = rhoe[j]
-                cl = ce[i]
-                cr = ce[j]
-                if hydrostatic:
-                    ge = 0.0
+                        pl = pe[i] + 0.5 * van_leer(si * r, dp)
+                        pr = pe[j] - 0.5 * van_leer(sj * r, dp)
+                    for b in range(d):
+                        du = ue[b, j] - ue[b, i]
+                        si = 0.0
+                        sj = 0.0
+                        for a in range(d):
+                            si += grad[i, 1 + b, a] * ee[a, k]
+                            sj += grad[j, 1 + b, a] * ee[a, k]
+                        if limiter == MINMOD:
+                            bul[q, b] = ue[b, i] + 0.5 * minmod(si * r, du)
+                            bur[q, b] = ue[b, j] - 0.5 * minmod(sj * r, du)
+                        else:
+                            bul[q, b] = ue[b, i] + 0.5 * van_leer(si * r, du)
+                            bur[q, b] = ue[b, j] - 0.5 * van_leer(sj * r, du)
+                    rho0 = eos[ph, RHO0]
+                    c0 = eos[ph, C0]
+                    pref = eos[ph, PREF]
+                    rl, cl = eos_density_sound(pl, rho0, c0, kk[ph], ig[ph], pref)
+                    rrho, cr = eos_density_sound(pr, rho0, c0, kk[ph], ig[ph], pref)
+                else:
+                    pl = pe[i]
+                    pr = pe[j]
+                    rl = rhoe[i]
+                    rrho = rhoe[j]
+                    cl = ce[i]
+                    cr = ce[j]
+                    if hydrostatic:
+                        ge = 0.0
+                        for a in range(d):
+                            ge += gvec[a] * ee[a, k]
+                        pl += 0.5 * r * rhoe[i] * ge
+                        pr -= 0.5 * r * rhoe[j] * ge
+                    for b in range(d):
+                        bul[q, b] = ue[b, i]
+                        bur[q, b] = ue[b, j]
+                bpl[q] = pl
+                bpr[q] = pr
+                brl[q] = rl
+                brr[q] = rrho
+                bcl[q] = cl
+                bcr[q] = cr
+            # ---- pass 2: Riemann problems, fluxes, scatter ----
+            for k in range(kb, ke):
+                q = k - kb
+                i = pi[k]
+                j = pj[k]
+                pl = bpl[q]
+                pr = bpr[q]
+                uln = 0.0
+                urn = 0.0
+                s = 0.0
+                for a in range(d):
+                    vm[a] = 0.5 * (v0e[a, i] + v0e[a, j])
+                    uln += bul[q, a] * ee[a, k]
+                    urn += bur[q, a] * ee[a, k]
+                    s += vm[a] * ee[a, k]
+                if riemann == ACOUSTIC:
+                    rE, unE, pE, side = acoustic_sample(s, brl[q], uln, pl, bcl[q],
+                                                        brr[q], urn, pr, bcr[q])
+                else:
+                    ph = phasee[i]
+                    rE, unE, pE, side = exact_sample(
+                        s, brl[q], uln, brr[q], urn,
+                        eos[ph, RHO0], eos[ph, C0], eos[ph, GAMMA], eos[ph, PREF],
+                        eos[ph, RHO0], eos[ph, C0], eos[ph, GAMMA], eos[ph, PREF])
+                # u_E: normal part from the Riemann problem, tangential part upwind
+                if side < 0.0:
                     for a in range(d):
-                        ge += gvec[a] * ee[a, k]
-                    pl += 0.5 * r * rhoe[i] * ge
-                    pr -= 0.5 * r * rhoe[j] * ge
-                for b in range(d):
-                    ul[b] = ue[b, i]
-                    ur[b] = ue[b, j]
-            uln = 0.0
-            urn = 0.0
-            s = 0.0
-            for a in range(d):
-                uln += ul[a] * ee[a, k]
-                urn += ur[a] * ee[a, k]
-                s += 0.5 * (v0e[a, i] + v0e[a, j]) * ee[a, k]
-            if riemann == ACOUSTIC:
-                rE, unE, pE, side = acoustic_sample(s, rl, uln, pl, cl, rrho, urn, pr, cr)
-            else:
-                rE, unE, pE, side = exact_sample(
-                    s, rl, uln, rrho, urn,
-                    eos[ph, RHO0], eos[ph, C0], eos[ph, GAMMA], eos[ph, PREF],
-                    eos[ph, RHO0], eos[ph, C0], eos[ph, GAMMA], eos[ph, PREF])
-            # u_E: normal part from the Riemann problem, tangential part upwind
-            if side < 0.0:
+                        uE[a] = bul[q, a] + (unE - uln) * ee[a, k]
+                else:
+                    for a in range(d):
+                        uE[a] = bur[q, a] + (unE - urn) * ee[a, k]
+                rel = 0.0   # (u_E - v0_ij).A
+                dv = 0.0    # (v0_j - v0_i).A
                 for a in range(d):
-                    uE[a] = ul[a] + (unE - uln) * ee[a, k]
-            else:
+                    rel += (uE[a] - vm[a]) * av[a, k]
+                    dv += (v0e[a, j] - v0e[a, i]) * av[a, k]
+                w = omegae[i] * omegae[j]
+                fm = 2.0 * w * rE * rel
+                dm[i] -= fm
+                dm[j] += fm
                 for a in range(d):
-                    uE[a] = ur[a] + (unE - urn) * ee[a, k]
-            rel = 0.0   # (u_E - v0_ij).A
-            dv = 0.0    # (v0_j - v0_i).A
-            for a in range(d):
-                rel += (uE[a] - 0.5 * (v0e[a, i] + v0e[a, j])) * av[a, k]
-                dv += (v0e[a, j] - v0e[a, i]) * av[a, k]
-            w = omegae[i] * omegae[j]
-            fm = 2.0 * w * rE * rel
-            dm[i] -= fm
-            dm[j] += fm
-            for a in range(d):
-                fq = 2.0 * w * (rE * uE[a] * rel + pE * av[a, k])
-                dq[a, i] -= fq
-                dq[a, j] += fq
-            domega[i] += w * dv
-            domega[j] += w * dv
+                    fq = 2.0 * w * (rE * uE[a] * rel + pE * av[a, k])
+                    dq[a, i] -= fq
+                    dq[a, j] += fq
+                domega[i] += w * dv
+                domega[j] += w * dv
 
     return loop
-
-
-@njit(cache=True)
-def _contact_star(riemann, rl, ul, pl, cl, phl, rr_, ur, pr, cr, phr, eos):
-    if riemann == ACOUSTIC:
-        ps, us, _, _ = acoustic_star(rl, ul, pl, cl, rr_, ur, pr, cr)
-    else:
-        ps, us, _, _ = exact_star(rl, ul, rr_, ur,
-                                  eos[phl, RHO0], eos[phl, C0], eos[phl, GAMMA], eos[phl, PREF],
-                                  eos[phr, RHO0], eos[phr, C0], eos[phr, GAMMA], eos[phr, PREF])
-    return ps, us
 
 
 @lru_cache(maxsize=None)
@@ -165,29 +194,35 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool):
     mass flux. For a wall pair only the fluid particle i is updated."""
 
     @njit(cache=True)
-    def loop(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, gvec,
-             domega, dq):
-        d = ee.shape[0]
-        for kk in range(idx.shape[0]):
-            k = idx[kk]
+    def loop(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee,
+             omegar, rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, dtag):
+        d = dtag.ndim   # dtag: an array of ndim d, so that d is a compile-time constant
+        for k in range(k0, k1):
             i = pi[k]
             j = pj[k]
             uln = 0.0
             urn = 0.0
             for a in range(d):
                 uln += ue[a, i] * ee[a, k]
-                urn += ue[a, j] * ee[a, k]
+                urn += ur[a, j] * ee[a, k]
             pl = pe[i]
-            pr = pe[j]
+            pr = pr_[j]
             if hydrostatic:
                 ge = 0.0
                 for a in range(d):
                     ge += gvec[a] * ee[a, k]
                 pl += 0.5 * rr[k] * rhoe[i] * ge
-                pr -= 0.5 * rr[k] * rhoe[j] * ge
-            ps, us = _contact_star(riemann, rhoe[i], uln, pl, ce[i], phasee[i],
-                                   rhoe[j], urn, pr, ce[j], phasee[j], eos)
-            w = omegae[i] * omegae[j]
+                pr -= 0.5 * rr[k] * rhor[j] * ge
+            if riemann == ACOUSTIC:
+                ps, us, _, _ = acoustic_star(rhoe[i], uln, pl, ce[i], rhor[j], urn, pr, cr[j])
+            else:
+                phl = phasee[i]
+                phr = phaser[j]
+                ps, us, _, _ = exact_star(
+                    rhoe[i], uln, rhor[j], urn,
+                    eos[phl, RHO0], eos[phl, C0], eos[phl, GAMMA], eos[phl, PREF],
+                    eos[phr, RHO0], eos[phr, C0], eos[phr, GAMMA], eos[phr, PREF])
+            w = omegae[i] * omegar[j]
             vi = 0.0  # (u* e - v0_i).A
             vj = 0.0
             for a in range(d):
@@ -196,7 +231,8 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool):
                 if not wall:
                     dq[a, j] += fq
                 vi += (us * ee[a, k] - v0e[a, i]) * av[a, k]
-                vj += (us * ee[a, k] - v0e[a, j]) * av[a, k]
+                if not wall:
+                    vj += (us * ee[a, k] - v0r[a, j]) * av[a, k]
             domega[i] += 2.0 * w * vi
             if not wall:
                 domega[j] -= 2.0 * w * vj
@@ -205,75 +241,30 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool):
 
 
 # The specialised loops, one per scheme option set, as module globals so that
-# the stage (rhs.py) picks one per stage, never per pair. Suffixes: fo/mm/vl
-# first order / MUSCL minmod / MUSCL van Leer; ac/ex acoustic / exact
-# Riemann solver; g hydrostatic (gravity) states.
-_same_fo_ac = same_phase_loop(False, 0, ACOUSTIC, False)
-_same_fo_ex = same_phase_loop(False, 0, EXACT, False)
-_same_fo_ac_g = same_phase_loop(False, 0, ACOUSTIC, True)
-_same_fo_ex_g = same_phase_loop(False, 0, EXACT, True)
-_same_mm_ac = same_phase_loop(True, 0, ACOUSTIC, False)
-_same_mm_ex = same_phase_loop(True, 0, EXACT, False)
-_same_vl_ac = same_phase_loop(True, 1, ACOUSTIC, False)
-_same_vl_ex = same_phase_loop(True, 1, EXACT, False)
-_iface_ac = contact_loop(ACOUSTIC, False, False)
-_iface_ex = contact_loop(EXACT, False, False)
-_iface_ac_g = contact_loop(ACOUSTIC, True, False)
-_iface_ex_g = contact_loop(EXACT, True, False)
-_wall = contact_loop(ACOUSTIC, False, True)
-_wall_g = contact_loop(ACOUSTIC, True, True)
+# the stage (rhs.py) picks one per effect set (at compile time, never per
+# pair). Suffixes: fo/mm/vl first order / MUSCL minmod / MUSCL van Leer;
+# ac/ex acoustic / exact Riemann solver; g hydrostatic (gravity) states.
+# Arguments: (k0, k1, pair arrays pi, pj, r, e, A, fluid state omega, rho, u,
+# p, c, v0, phase, [contact loops: the state of j: fluid or ghost], eos, ...).
+same_fo_ac = same_phase_loop(False, 0, ACOUSTIC, False)
+same_fo_ex = same_phase_loop(False, 0, EXACT, False)
+same_fo_ac_g = same_phase_loop(False, 0, ACOUSTIC, True)
+same_fo_ex_g = same_phase_loop(False, 0, EXACT, True)
+same_mm_ac = same_phase_loop(True, 0, ACOUSTIC, False)
+same_mm_ex = same_phase_loop(True, 0, EXACT, False)
+same_vl_ac = same_phase_loop(True, 1, ACOUSTIC, False)
+same_vl_ex = same_phase_loop(True, 1, EXACT, False)
+iface_ac = contact_loop(ACOUSTIC, False, False)
+iface_ex = contact_loop(EXACT, False, False)
+iface_ac_g = contact_loop(ACOUSTIC, True, False)
+iface_ex_g = contact_loop(EXACT, True, False)
+wall_ac = contact_loop(ACOUSTIC, False, True)
+wall_ac_g = contact_loop(ACOUSTIC, True, True)
 
 
 def same_phase_variant(muscl: bool, limiter: int, riemann: int, gravity: bool) -> int:
-    """Index of the same-phase loop for an option set (see same_phase_fluxes)."""
+    """Index of the same-phase loop for an option set: 0-3 first order
+    (2 * gravity + riemann), 4-7 MUSCL (4 + 2 * limiter + riemann)."""
     if muscl:
         return 4 + 2 * limiter + riemann
     return 2 * int(gravity) + riemann
-
-
-@njit(cache=True)
-def same_phase_fluxes(variant, idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e,
-                      phasee, eos, grad, gvec, dm, domega, dq):
-    """Run the same-phase loop of one option set (chosen once per stage)."""
-    if variant == 0:
-        _same_fo_ac(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad, gvec, dm, domega, dq)
-    elif variant == 1:
-        _same_fo_ex(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad, gvec, dm, domega, dq)
-    elif variant == 2:
-        _same_fo_ac_g(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad, gvec, dm, domega, dq)
-    elif variant == 3:
-        _same_fo_ex_g(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad, gvec, dm, domega, dq)
-    elif variant == 4:
-        _same_mm_ac(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad, gvec, dm, domega, dq)
-    elif variant == 5:
-        _same_mm_ex(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad, gvec, dm, domega, dq)
-    elif variant == 6:
-        _same_vl_ac(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad, gvec, dm, domega, dq)
-    else:
-        _same_vl_ex(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad, gvec, dm, domega, dq)
-
-
-@njit(cache=True)
-def interface_fluxes(riemann, gravity, idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce,
-                     v0e, phasee, eos, gvec, domega, dq):
-    """Two-phase pairs: the loop of one option set (chosen once per stage)."""
-    if gravity:
-        if riemann == ACOUSTIC:
-            _iface_ac_g(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, gvec, domega, dq)
-        else:
-            _iface_ex_g(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, gvec, domega, dq)
-    elif riemann == ACOUSTIC:
-        _iface_ac(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, gvec, domega, dq)
-    else:
-        _iface_ex(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, gvec, domega, dq)
-
-
-@njit(cache=True)
-def wall_fluxes(gravity, idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos,
-                gvec, domega, dq):
-    """Fluid particle against wall ghost: contact flux on the fluid side only
-    (no mass flux, no particle crosses the wall)."""
-    if gravity:
-        _wall_g(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, gvec, domega, dq)
-    else:
-        _wall(idx, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, gvec, domega, dq)

@@ -1,7 +1,8 @@
 """Explicit Runge-Kutta integrators as coefficient tables (TrixiParticles style).
 
-Each scheme is a Butcher table (a, b, c); ``advance`` runs any table on the
-packed state Y = (x, omega, m, q) with the right-hand side of rhs.py:
+Each scheme is a Butcher table (a, b, c); the compiled stepper (rhs.stepper)
+runs any table on the packed state Y = (x, omega, m, q) with the right-hand
+side of rhs.py, through ``stage_state`` and ``rk_update``:
 
     K_s = L(Y^n + dt sum_{l<s} a_sl K_l),    Y^{n+1} = Y^n + dt sum_s b_s K_s
 
@@ -14,9 +15,6 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from .diagnostics import DT_COLLAPSE, record
-from .eos import primitives
-from .rhs import SW_GRAVITY, rhs
 
 
 @dataclass(frozen=True)
@@ -85,51 +83,29 @@ def time_step(h, c, u, v0, cfl, grav):
     return dt
 
 
+@njit(cache=True)
+def stage_state(y, ks, rk_a, s, dt, ystage):
+    """ystage = Y^n + dt sum_{l<s} a_sl K_l (zero coefficients skipped)."""
+    nr = y.shape[0]
+    n = y.shape[1]
+    for r in range(nr):
+        for i in range(n):
+            ystage[r, i] = y[r, i]
+    for l in range(s):
+        if rk_a[s, l] != 0.0:
+            f = dt * rk_a[s, l]
+            for r in range(nr):
+                for i in range(n):
+                    ystage[r, i] += f * ks[l, r, i]
 
 
 @njit(cache=True)
-def advance(y, t, t_end, t_stop, dt_min, cfl, grav, rk_a, rk_b, phase, eos, walls, gvec, eta,
-            sw, probe_pts, lo, hi, buf, nstep):
-    """Explicit RK steps from time t until t >= t_stop (the last step is cut
-    to land on t_end) or the buffer is full. After each step the probes and
-    diagnostics go into column nstep of ``buf`` (rows: t, dt, record()).
-
-    Returns (t, nstep, status, bad_particle, n_pairs)."""
-    d = (y.shape[0] - 2) // 2
+def rk_update(y, ks, rk_b, dt):
+    """Y^{n+1} = Y^n + dt sum_s b_s K_s, in place."""
+    nr = y.shape[0]
     n = y.shape[1]
-    ns = rk_b.shape[0]
-    rho = np.empty(n)
-    u = np.empty((d, n))
-    p = np.empty(n)
-    c = np.empty(n)
-    h = np.empty(n)
-    ks = np.empty((ns, y.shape[0], n))
-    ystage = np.empty_like(y)
-    col = np.empty(buf.shape[0] - 2)
-    npairs = 0
-    cap = buf.shape[1]
-    while t < t_stop and t < t_end * (1.0 - 1e-12) and nstep + 1 < cap:
-        primitives(y, phase, eos, eta, rho, u, p, c, h)
-        dt = time_step(h, c, u, u, cfl, grav)
-        if dt < dt_min:
-            return t, nstep, DT_COLLAPSE, -1, npairs
-        if t + dt > t_end:
-            dt = t_end - t
-        for s in range(ns):
-            ystage[:] = y
-            for l in range(s):
-                if rk_a[s, l] != 0.0:
-                    ystage += (dt * rk_a[s, l]) * ks[l]
-            npairs = rhs(ystage, phase, eos, walls, gvec, eta, sw, rho, u, p, c, h, ks[s])
-        for s in range(ns):
-            y += (dt * rk_b[s]) * ks[s]
-        t += dt
-        nstep += 1
-        primitives(y, phase, eos, eta, rho, u, p, c, h)
-        status, bad = record(y, phase, eos, rho, p, h, grav, probe_pts, lo, hi, col)
-        buf[0, nstep] = t
-        buf[1, nstep] = dt
-        buf[2:, nstep] = col
-        if status != 0:
-            return t, nstep, status, bad, npairs
-    return t, nstep, 0, -1, npairs
+    for s in range(rk_b.shape[0]):
+        f = dt * rk_b[s]
+        for r in range(nr):
+            for i in range(n):
+                y[r, i] += f * ks[s, r, i]

@@ -6,10 +6,20 @@ within one phase (PHYSICS.md §2).
 
 Variables: pressure and every velocity component. Gradients are
 renormalised with the same-phase correction matrix (renormalisation.py) and
-summed over same-phase neighbours and same-phase wall ghosts only.
+summed over same-phase neighbours and same-phase wall ghosts only:
+
+    grad phi_i = B_i sum_j omega_j (phi_j - phi_i) grad_i W_ij   (same-phase j)
+
+The stage sums M (same phase) and the gradient sums in one pass per pair
+range (``same_phase_sums_fluid``, ``same_phase_sums_wall``), inverts M and
+applies B in place (``apply_correction``). ``primitive_gradients`` does the
+same on a flat pair list.
 """
 import numpy as np
 from numba import njit
+
+from .neighbours import dim_tag
+from .renormalisation import invert_moments, split_by_class
 
 MINMOD, VANLEER = 0, 1
 LIMITERS = {"minmod": MINMOD, "vanleer": VANLEER}
@@ -34,35 +44,93 @@ def van_leer(a, b):
 
 
 @njit(cache=True)
-def primitive_gradients(pi, pj, rr, ee, ff, phasee, omegae, pe, ue, bsame, n_real):
-    """grad of (p, u_0, .., u_{d-1}) for each fluid particle: (n_real, 1 + d, d).
-
-    grad phi_i = B_i sum_j omega_j (phi_j - phi_i) grad_i W_ij over same-phase j."""
-    d = ee.shape[0]
-    nv = 1 + d
-    g = np.zeros((n_real, nv, d))
-    dphi = np.empty(nv)
-    for k in range(pi.shape[0]):
+def same_phase_sums_fluid(k0, k1, pi, pj, rr, ee, ff, omega, p, u, m, g, dtag):
+    """Over same-phase fluid pairs [k0, k1): the same-phase M (upper triangle)
+    and the gradient sums g[i, v] += omega_j (phi_j - phi_i) F e of
+    phi = (p, u_0, .., u_{d-1}), both particles
+    (j: omega_i (phi_i - phi_j)(-F e) = omega_i (phi_j - phi_i) F e)."""
+    d = dtag.ndim   # dtag: an array of ndim d, so that d is a compile-time constant
+    for k in range(k0, k1):
         i = pi[k]
         j = pj[k]
-        if phasee[i] != phasee[j]:
-            continue
-        dphi[0] = pe[j] - pe[i]
+        fk = ff[k]
+        w = fk * rr[k]
+        oi = omega[i]
+        oj = omega[j]
         for a in range(d):
-            dphi[1 + a] = ue[a, j] - ue[a, i]
-        # i: omega_j dphi F e ; j: omega_i (phi_i - phi_j)(-F e) = omega_i dphi F e
-        for v in range(nv):
+            wa = w * ee[a, k]
+            for b in range(a, d):
+                t = wa * ee[b, k]
+                m[i, a, b] += oj * t
+                m[j, a, b] += oi * t
+        dphi = p[j] - p[i]
+        for a in range(d):
+            t = dphi * fk * ee[a, k]
+            g[i, 0, a] += oj * t
+            g[j, 0, a] += oi * t
+        for v in range(d):
+            dphi = u[v, j] - u[v, i]
             for a in range(d):
-                t = dphi[v] * ff[k] * ee[a, k]
-                g[i, v, a] += omegae[j] * t
-                if j < n_real:
-                    g[j, v, a] += omegae[i] * t
-    out = np.zeros((n_real, nv, d))
-    for i in range(n_real):
+                t = dphi * fk * ee[a, k]
+                g[i, 1 + v, a] += oj * t
+                g[j, 1 + v, a] += oi * t
+
+
+@njit(cache=True)
+def same_phase_sums_wall(k0, k1, pi, pj, rr, ee, ff, p, u, omegag, pg, ug, m, g, dtag):
+    """The same over same-phase wall pairs [k0, k1) (j = ghost): fluid side only."""
+    d = dtag.ndim   # dtag: an array of ndim d, so that d is a compile-time constant
+    for k in range(k0, k1):
+        i = pi[k]
+        q = pj[k]
+        fk = ff[k]
+        w = fk * rr[k]
+        og = omegag[q]
+        for a in range(d):
+            wa = w * ee[a, k]
+            for b in range(a, d):
+                m[i, a, b] += og * (wa * ee[b, k])
+        dphi = pg[q] - p[i]
+        for a in range(d):
+            g[i, 0, a] += og * (dphi * fk * ee[a, k])
+        for v in range(d):
+            dphi = ug[v, q] - u[v, i]
+            for a in range(d):
+                g[i, 1 + v, a] += og * (dphi * fk * ee[a, k])
+
+
+@njit(cache=True)
+def apply_correction(bmat, g, dtag):
+    """g[i, v] <- B_i g[i, v] in place."""
+    n = g.shape[0]
+    d = dtag.ndim
+    nv = 1 + d
+    tmp = np.empty(d)
+    for i in range(n):
         for v in range(nv):
+            for b in range(d):
+                tmp[b] = g[i, v, b]
             for a in range(d):
                 s = 0.0
                 for b in range(d):
-                    s += bsame[i, a, b] * g[i, v, b]
-                out[i, v, a] = s
-    return out
+                    s += bmat[i, a, b] * tmp[b]
+                g[i, v, a] = s
+
+
+def primitive_gradients(pi, pj, rr, ee, ff, phasee, omegae, pe, ue, bsame, n_real):
+    """grad of (p, u_0, .., u_{d-1}) for each fluid particle: (n_real, 1 + d, d),
+    from a flat pair list (arrays ...e cover the ghosts n_real..).
+
+    grad phi_i = B_i sum_j omega_j (phi_j - phi_i) grad_i W_ij over same-phase j."""
+    d = ee.shape[0]
+    cls = np.where(pj >= n_real, 2, np.where(phasee[pi] == phasee[pj], 0, 1)).astype(np.int8)
+    qi, qj, qr, qe, qf, bnd, _ = split_by_class(pi, pj, rr, ee, ff, cls, phasee, n_real)
+    m = np.zeros((n_real, d, d))
+    g = np.zeros((n_real, 1 + d, d))
+    same_phase_sums_fluid(bnd[0], bnd[1], qi, qj, qr, qe, qf, omegae, pe, ue, m, g, dim_tag(d))
+    same_phase_sums_wall(bnd[1], bnd[2], qi, qj, qr, qe, qf, pe, ue,
+                         np.ascontiguousarray(omegae[n_real:]),
+                         np.ascontiguousarray(pe[n_real:]),
+                         np.ascontiguousarray(ue[:, n_real:]), m, g, dim_tag(d))
+    apply_correction(bsame, g, dim_tag(d))
+    return g

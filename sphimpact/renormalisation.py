@@ -7,101 +7,239 @@ Vila 1999, Oger et al. 2007).
 The inversion is guarded: an ill-conditioned M (sparse neighbourhoods, a
 particle alone in its phase) falls back to B = I. Without renormalisation
 A_ij = grad_i W_ij.
+
+The stage kernels work on a range [k0, k1) of the stage pair arrays (one pair
+class, see neighbours.py): ``moments_fluid`` (fluid pairs: both particles),
+``moments_wall`` (wall ghosts: the fluid particle only), ``invert_moments`` (in
+place, M -> B), ``pair_vectors_fluid`` / ``pair_vectors_wall`` (a ghost uses
+the B of its source) and ``pair_vectors_plain``. M is symmetric (a sum of
+e (x) e): its upper triangle is summed and mirrored. ``correction_matrices``
+and ``pair_vectors_renormalised`` do the same on a flat pair list with
+classes (the pairs of neighbours.find_pairs).
 """
 import numpy as np
 from numba import njit
 
-from .neighbours import WALL
+from .neighbours import MIXED, SAME, WALL, dim_tag
 
 DET_MIN = 1.0e-3  # M is ~I in a full neighbourhood; below this, B = I
 
 
 @njit(cache=True)
-def _invert_guarded(m, d, out):
-    if d == 1:
-        det = m[0, 0]
-        if det > DET_MIN:
-            out[0, 0] = 1.0 / det
-            return
-    elif d == 2:
-        det = m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0]
-        if det > DET_MIN:
-            out[0, 0] = m[1, 1] / det
-            out[1, 1] = m[0, 0] / det
-            out[0, 1] = -m[0, 1] / det
-            out[1, 0] = -m[1, 0] / det
-            return
-    else:
-        det = (m[0, 0] * (m[1, 1] * m[2, 2] - m[1, 2] * m[2, 1])
-               - m[0, 1] * (m[1, 0] * m[2, 2] - m[1, 2] * m[2, 0])
-               + m[0, 2] * (m[1, 0] * m[2, 1] - m[1, 1] * m[2, 0]))
-        if det > DET_MIN:
-            out[0, 0] = (m[1, 1] * m[2, 2] - m[1, 2] * m[2, 1]) / det
-            out[0, 1] = (m[0, 2] * m[2, 1] - m[0, 1] * m[2, 2]) / det
-            out[0, 2] = (m[0, 1] * m[1, 2] - m[0, 2] * m[1, 1]) / det
-            out[1, 0] = (m[1, 2] * m[2, 0] - m[1, 0] * m[2, 2]) / det
-            out[1, 1] = (m[0, 0] * m[2, 2] - m[0, 2] * m[2, 0]) / det
-            out[1, 2] = (m[0, 2] * m[1, 0] - m[0, 0] * m[1, 2]) / det
-            out[2, 0] = (m[1, 0] * m[2, 1] - m[1, 1] * m[2, 0]) / det
-            out[2, 1] = (m[0, 1] * m[2, 0] - m[0, 0] * m[2, 1]) / det
-            out[2, 2] = (m[0, 0] * m[1, 1] - m[0, 1] * m[1, 0]) / det
-            return
-    for a in range(d):
-        for b in range(d):
-            out[a, b] = 1.0 if a == b else 0.0
+def moments_fluid(k0, k1, pi, pj, rr, ee, ff, omega, m, dtag):
+    """M_i += omega_j F r e (x) e and M_j += omega_i F r e (x) e over fluid pairs
+    [k0, k1) (grad_i W_ij (x) (x_j - x_i) = F r e (x) e, the same for j);
+    upper triangle only."""
+    d = dtag.ndim   # dtag: an array of ndim d, so that d is a compile-time constant
+    for k in range(k0, k1):
+        i = pi[k]
+        j = pj[k]
+        w = ff[k] * rr[k]
+        oi = omega[i]
+        oj = omega[j]
+        for a in range(d):
+            wa = w * ee[a, k]
+            for b in range(a, d):
+                t = wa * ee[b, k]
+                m[i, a, b] += oj * t
+                m[j, a, b] += oi * t
 
 
 @njit(cache=True)
-def correction_matrices(pi, pj, rr, ee, ff, cls, phasee, omegae, n_real, same_phase_only):
-    """B_i for the fluid particles, (n_real, d, d). With same_phase_only, M is
-    summed over same-phase neighbours (and same-phase wall ghosts) only: the
-    normalisation of MUSCL gradients, which never mix phases."""
-    d = ee.shape[0]
-    m = np.zeros((n_real, d, d))
-    for k in range(pi.shape[0]):
+def moments_wall(k0, k1, pi, pj, rr, ee, ff, omegag, m, dtag):
+    """M_i += omega_g F r e (x) e over wall pairs [k0, k1) (j = ghost index)."""
+    d = dtag.ndim   # dtag: an array of ndim d, so that d is a compile-time constant
+    for k in range(k0, k1):
         i = pi[k]
-        j = pj[k]
-        if same_phase_only and phasee[i] != phasee[j]:
-            continue
-        # grad_i W_ij (x) (x_j - x_i) = F r e(x)e, the same for j
         w = ff[k] * rr[k]
+        og = omegag[pj[k]]
+        for a in range(d):
+            wa = w * ee[a, k]
+            for b in range(a, d):
+                m[i, a, b] += og * (wa * ee[b, k])
+
+
+@njit(cache=True)
+def invert_moments(m, dtag):
+    """In place, for each particle: the upper triangle of M -> B = M^-1 (full),
+    or B = I when det M <= DET_MIN."""
+    n = m.shape[0]
+    d = dtag.ndim
+    for i in range(n):
+        if d == 1:
+            det = m[i, 0, 0]
+            if det > DET_MIN:
+                m[i, 0, 0] = 1.0 / det
+                continue
+        elif d == 2:
+            m00 = m[i, 0, 0]
+            m01 = m[i, 0, 1]
+            m11 = m[i, 1, 1]
+            det = m00 * m11 - m01 * m01
+            if det > DET_MIN:
+                m[i, 0, 0] = m11 / det
+                m[i, 1, 1] = m00 / det
+                m[i, 0, 1] = -m01 / det
+                m[i, 1, 0] = -m01 / det
+                continue
+        else:
+            m00 = m[i, 0, 0]
+            m01 = m[i, 0, 1]
+            m02 = m[i, 0, 2]
+            m11 = m[i, 1, 1]
+            m12 = m[i, 1, 2]
+            m22 = m[i, 2, 2]
+            c00 = m11 * m22 - m12 * m12
+            c01 = m02 * m12 - m01 * m22
+            c02 = m01 * m12 - m02 * m11
+            det = m00 * c00 + m01 * c01 + m02 * c02
+            if det > DET_MIN:
+                b01 = c01 / det
+                b02 = c02 / det
+                b12 = (m02 * m01 - m00 * m12) / det
+                m[i, 0, 0] = c00 / det
+                m[i, 1, 1] = (m00 * m22 - m02 * m02) / det
+                m[i, 2, 2] = (m00 * m11 - m01 * m01) / det
+                m[i, 0, 1] = b01
+                m[i, 1, 0] = b01
+                m[i, 0, 2] = b02
+                m[i, 2, 0] = b02
+                m[i, 1, 2] = b12
+                m[i, 2, 1] = b12
+                continue
         for a in range(d):
             for b in range(d):
-                t = w * ee[a, k] * ee[b, k]
-                m[i, a, b] += omegae[j] * t
-                if cls[k] != WALL:
-                    m[j, a, b] += omegae[i] * t
-    out = np.empty((n_real, d, d))
-    for i in range(n_real):
-        _invert_guarded(m[i], d, out[i])
-    return out
+                m[i, a, b] = 1.0 if a == b else 0.0
 
 
 @njit(cache=True)
-def pair_vectors_renormalised(pi, pj, ee, ff, bmat, src, n_real):
-    """A_ij = 1/2 (B_i + B_j) F_ij e_ij; a ghost uses the B of its source."""
-    d = ee.shape[0]
-    npairs = pi.shape[0]
-    a_vec = np.empty((d, npairs))
-    for k in range(npairs):
+def pair_vectors_fluid(k0, k1, pi, pj, ee, ff, bmat, av, dtag):
+    """A_ij = 1/2 (B_i + B_j) F_ij e_ij over fluid pairs [k0, k1)."""
+    d = dtag.ndim   # dtag: an array of ndim d, so that d is a compile-time constant
+    for k in range(k0, k1):
         i = pi[k]
         j = pj[k]
-        jj = j if j < n_real else src[j - n_real]
+        for a in range(d):
+            s = 0.0
+            for b in range(d):
+                s += (bmat[i, a, b] + bmat[j, a, b]) * ee[b, k]
+            av[a, k] = 0.5 * ff[k] * s
+
+
+@njit(cache=True)
+def pair_vectors_wall(k0, k1, pi, pj, ee, ff, bmat, src, av, dtag):
+    """A_ij = 1/2 (B_i + B_src(g)) F e over wall pairs [k0, k1)."""
+    d = dtag.ndim   # dtag: an array of ndim d, so that d is a compile-time constant
+    for k in range(k0, k1):
+        i = pi[k]
+        jj = src[pj[k]]
         for a in range(d):
             s = 0.0
             for b in range(d):
                 s += (bmat[i, a, b] + bmat[jj, a, b]) * ee[b, k]
-            a_vec[a, k] = 0.5 * ff[k] * s
-    return a_vec
+            av[a, k] = 0.5 * ff[k] * s
 
 
 @njit(cache=True)
-def pair_vectors_plain(ee, ff):
-    """A_ij = grad_i W_ij = F_ij e_ij (no renormalisation)."""
-    d = ee.shape[0]
-    npairs = ee.shape[1]
-    a_vec = np.empty((d, npairs))
-    for k in range(npairs):
+def pair_vectors_plain_range(k0, k1, ee, ff, av, dtag):
+    """A_ij = grad_i W_ij = F_ij e_ij over pairs [k0, k1)."""
+    d = dtag.ndim   # dtag: an array of ndim d, so that d is a compile-time constant
+    for k in range(k0, k1):
         for a in range(d):
-            a_vec[a, k] = ff[k] * ee[a, k]
-    return a_vec
+            av[a, k] = ff[k] * ee[a, k]
+
+
+# ---------------------------------------------------------------------------
+# Flat pair lists (neighbours.find_pairs + classify_pairs)
+# ---------------------------------------------------------------------------
+
+@njit(cache=True)
+def split_by_class(pi, pj, rr, ee, ff, cls, phasee, n_real):
+    """Reorder a flat pair list into the stage layout SAME | WALL same phase |
+    WALL other phase | MIXED, ghost indices made relative (j - n_real).
+    Returns (pi, pj, rr, ee, ff, bounds[5], order)."""
+    npairs = pi.shape[0]
+    d = ee.shape[0]
+    code = np.empty(npairs, np.int64)
+    counts = np.zeros(4, np.int64)
+    for k in range(npairs):
+        c = cls[k]
+        if c == SAME:
+            q = 0
+        elif c == WALL:
+            q = 1 if phasee[pi[k]] == phasee[pj[k]] else 2
+        else:
+            q = 3
+        code[k] = q
+        counts[q] += 1
+    bounds = np.zeros(5, np.int64)
+    for q in range(4):
+        bounds[q + 1] = bounds[q] + counts[q]
+    pos = bounds[:4].copy()
+    order = np.empty(npairs, np.int64)
+    for k in range(npairs):
+        order[pos[code[k]]] = k
+        pos[code[k]] += 1
+    qi = np.empty(npairs, np.int64)
+    qj = np.empty(npairs, np.int64)
+    qr = np.empty(npairs)
+    qe = np.empty((d, npairs))
+    qf = np.empty(npairs)
+    for kk in range(npairs):
+        k = order[kk]
+        qi[kk] = pi[k]
+        qj[kk] = pj[k] - n_real if code[k] == 1 or code[k] == 2 else pj[k]
+        qr[kk] = rr[k]
+        for a in range(d):
+            qe[a, kk] = ee[a, k]
+        qf[kk] = ff[k]
+    return qi, qj, qr, qe, qf, bounds, order
+
+
+def correction_matrices(pi, pj, rr, ee, ff, cls, phasee, omegae, n_real, same_phase_only):
+    """B_i for the fluid particles, (n_real, d, d), from a flat pair list
+    (phasee and omegae cover the ghosts n_real..). With same_phase_only, M is
+    summed over same-phase neighbours (and same-phase wall ghosts) only: the
+    normalisation of MUSCL gradients, which never mix phases."""
+    d = ee.shape[0]
+    dtag = dim_tag(d)
+    qi, qj, qr, qe, qf, bnd, _ = split_by_class(pi, pj, rr, ee, ff, cls, phasee, n_real)
+    omg = np.ascontiguousarray(omegae[n_real:])
+    m = np.zeros((n_real, d, d))
+    moments_fluid(bnd[0], bnd[1], qi, qj, qr, qe, qf, omegae, m, dtag)
+    moments_wall(bnd[1], bnd[2], qi, qj, qr, qe, qf, omg, m, dtag)
+    if not same_phase_only:
+        moments_wall(bnd[2], bnd[3], qi, qj, qr, qe, qf, omg, m, dtag)
+        moments_fluid(bnd[3], bnd[4], qi, qj, qr, qe, qf, omegae, m, dtag)
+    invert_moments(m, dtag)
+    return m
+
+
+def pair_vectors_renormalised(pi, pj, ee, ff, bmat, src, n_real):
+    """A_ij = 1/2 (B_i + B_j) F_ij e_ij on a flat pair list; a ghost j >= n_real
+    uses the B of its source src[j - n_real]."""
+    d = ee.shape[0]
+    dtag = dim_tag(d)
+    wall = pj >= n_real
+    order = np.concatenate([np.nonzero(~wall)[0], np.nonzero(wall)[0]])
+    nf = int((~wall).sum())
+    qi = np.ascontiguousarray(pi[order])
+    qj = np.ascontiguousarray(pj[order])
+    qj[nf:] -= n_real
+    qe = np.ascontiguousarray(ee[:, order])
+    qf = np.ascontiguousarray(ff[order])
+    qa = np.empty((d, pi.shape[0]))
+    pair_vectors_fluid(0, nf, qi, qj, qe, qf, bmat, qa, dtag)
+    pair_vectors_wall(nf, pi.shape[0], qi, qj, qe, qf, bmat, np.ascontiguousarray(src, np.int64),
+                      qa, dtag)
+    av = np.empty((d, pi.shape[0]))
+    av[:, order] = qa
+    return av
+
+
+def pair_vectors_plain(ee, ff):
+    """A_ij = grad_i W_ij = F_ij e_ij (no renormalisation), flat pair list."""
+    d = ee.shape[0]
+    av = np.empty((d, ee.shape[1]))
+    pair_vectors_plain_range(0, ee.shape[1], np.ascontiguousarray(ee), ff, av, dim_tag(d))
+    return av

@@ -5,10 +5,21 @@ fluid) and a velocity u_w. Every fluid particle closer than the kernel
 support to a wall gets a ghost: its mirror image x_g = x_i - 2 delta n
 (delta = (x_i - p_w).n), same volume, mass and density, normal velocity
 reversed relative to the wall (slip): u_g = u_i - 2 ((u_i - u_w).n) n.
-Near a corner of two walls the particle is mirrored through both (corner
-ghost). With gravity the ghost pressure is extrapolated hydrostatically,
-p_g = p_i + rho_i g.(x_g - x_i), so that a fluid at rest on a wall stays at
-rest. A symmetry plane is a slip wall.
+Near a corner of two non-parallel walls the particle is also mirrored through
+both (corner, or in 3D edge, ghost); in 3D near a vertex of three mutually
+non-parallel walls, through all three (vertex ghost: for a box, the point
+reflection through the vertex). With gravity the ghost pressure is
+extrapolated hydrostatically, p_g = p_i + rho_i g.(x_g - x_i), so that a fluid
+at rest on a wall stays at rest. A symmetry plane is a slip wall.
+
+"Closer than the kernel support" is delta < 2 h_max (h_max over all fluid
+particles), for each wall a ghost is mirrored through.
+
+The stage does this in two steps, so that the ghost list can live as long as
+the Verlet list (neighbours.py): ``ghost_list`` lists the ghosts of every
+particle closer than a (larger) cut at the build; ``update_ghosts`` computes
+their state at every stage and flags the ones that exist now (delta < 2 h_max
+for each of their walls). ``with_ghosts`` does both at once.
 
 Wall table layout: walls[w, 0] = point, walls[w, 1] = normal, walls[w, 2] = velocity,
 each a d-vector: shape (n_wall, 3, d).
@@ -18,6 +29,10 @@ from numba import njit
 
 from .eos import RHO0, C0, GAMMA, PREF, eos_density, eos_sound_speed
 from .kernels import SUPPORT
+from .neighbours import G_C, G_H, G_OMEGA, G_P, G_RHO, G_U, G_V0, G_X
+
+MAX_MIRRORS = 3       # vertex ghosts (3D); a ghost is mirrored through <= d walls
+PARALLEL_DOT = 0.999  # |n_a . n_b| above this: parallel walls, no combined ghost
 
 
 @njit(cache=True)
@@ -47,51 +62,169 @@ def _distance(x, i, walls, w, d):
 
 
 @njit(cache=True)
-def _ghost_sources(x, h, walls):
-    """Pass 1: list (source particle, wall a, wall b or -1) of every ghost."""
+def _parallel(walls, w1, w2, d):
+    dot = 0.0
+    for a in range(d):
+        dot += walls[w1, 1, a] * walls[w2, 1, a]
+    return abs(dot) > PARALLEL_DOT
+
+
+@njit(cache=True)
+def ghost_list(x, cut, walls):
+    """(src, mirror walls) of every ghost of the particles closer than cut to
+    their walls: src (ng,), walls (ng, 3) padded with -1. Per particle, per
+    wall w: the mirror through w, then the corner mirrors (w, w2) with w2 > w
+    (2D, 3D), each followed by its vertex mirrors (w, w2, w3) (3D)."""
     d = x.shape[0]
     n = x.shape[1]
     nw = walls.shape[0]
-    hmax = h.max()
-    cut = SUPPORT * hmax
-    cap = 4 * n * (nw + 1)
-    src = np.empty(cap, np.int64)
-    wa = np.empty(cap, np.int64)
-    wb = np.empty(cap, np.int64)
-    g = 0
-    for i in range(n):
-        for w in range(nw):
-            dw = _distance(x, i, walls, w, d)
-            if dw < cut:
-                src[g] = i
-                wa[g] = w
-                wb[g] = -1
+    near = np.empty(nw, np.bool_)
+    src = np.empty(0, np.int64)
+    gw = np.empty((0, MAX_MIRRORS), np.int64)
+    for fill in range(2):      # count, then write
+        g = 0
+        for i in range(n):
+            for w in range(nw):
+                near[w] = _distance(x, i, walls, w, d) < cut
+            for w in range(nw):
+                if not near[w]:
+                    continue
+                if fill:
+                    src[g] = i
+                    gw[g, 0] = w
+                    gw[g, 1] = -1
+                    gw[g, 2] = -1
                 g += 1
+                if d < 2:
+                    continue
                 for w2 in range(w + 1, nw):
-                    # corner ghost: mirror through both walls (non-parallel walls only)
-                    dot = 0.0
-                    for a in range(d):
-                        dot += walls[w, 1, a] * walls[w2, 1, a]
-                    if abs(dot) > 0.999:
+                    if not near[w2] or _parallel(walls, w, w2, d):
                         continue
-                    if _distance(x, i, walls, w2, d) < cut:
+                    if fill:
                         src[g] = i
-                        wa[g] = w
-                        wb[g] = w2
+                        gw[g, 0] = w
+                        gw[g, 1] = w2
+                        gw[g, 2] = -1
+                    g += 1
+                    if d < 3:
+                        continue
+                    for w3 in range(w2 + 1, nw):
+                        if (not near[w3] or _parallel(walls, w, w3, d)
+                                or _parallel(walls, w2, w3, d)):
+                            continue
+                        if fill:
+                            src[g] = i
+                            gw[g, 0] = w
+                            gw[g, 1] = w2
+                            gw[g, 2] = w3
                         g += 1
-    return src[:g], wa[:g], wb[:g]
+        if not fill:
+            src = np.empty(g, np.int64)
+            gw = np.empty((g, MAX_MIRRORS), np.int64)
+    return src, gw
+
+
+@njit(cache=True)
+def ghost_positions(x, walls, src, gw):
+    """Mirror positions (d, ng) of the listed ghosts."""
+    d = x.shape[0]
+    ng = src.shape[0]
+    xg = np.empty((d, ng))
+    xv = np.empty(d)
+    uv = np.zeros(d)
+    vv = np.zeros(d)
+    for g in range(ng):
+        i = src[g]
+        for a in range(d):
+            xv[a] = x[a, i]
+        for s in range(MAX_MIRRORS):
+            if gw[g, s] >= 0:
+                _mirror(xv, uv, vv, walls, gw[g, s], d)
+        for a in range(d):
+            xg[a, g] = xv[a]
+    return xg
+
+
+@njit(cache=True)
+def update_ghosts(x, v0, u, omega, rho, p, c, h, phase, eos, walls, gvec, src, gw, cut,
+                  gs, gv, gact):
+    """State of the listed ghosts for the current fluid state: gv = (x, u, v0)
+    mirrored, gs = (omega, rho, p, c, h) of the source (pressure extrapolated
+    hydrostatically with gravity); gact[g] = 1 when the ghost exists now
+    (its source closer than cut to each of its walls), else 0 (state not set)."""
+    d = x.shape[0]
+    ng = src.shape[0]
+    xv = np.empty(d)
+    uv = np.empty(d)
+    vv = np.empty(d)
+    has_g = False
+    for a in range(d):
+        if gvec[a] != 0.0:
+            has_g = True
+    xg = gv[G_X]
+    ug = gv[G_U]
+    v0g = gv[G_V0]
+    for g in range(ng):
+        i = src[g]
+        act = 1
+        for s in range(MAX_MIRRORS):
+            w = gw[g, s]
+            if w >= 0 and not _distance(x, i, walls, w, d) < cut:
+                act = 0
+        gact[g] = act
+        if act == 0:
+            continue
+        for a in range(d):
+            xv[a] = x[a, i]
+            uv[a] = u[a, i]
+            vv[a] = v0[a, i]
+        for s in range(MAX_MIRRORS):
+            if gw[g, s] >= 0:
+                _mirror(xv, uv, vv, walls, gw[g, s], d)
+        for a in range(d):
+            xg[a, g] = xv[a]
+            ug[a, g] = uv[a]
+            v0g[a, g] = vv[a]
+        gs[G_OMEGA, g] = omega[i]
+        gs[G_H, g] = h[i]
+        if has_g:
+            # hydrostatic extrapolation of the pressure into the wall
+            ph = phase[i]
+            dp = 0.0
+            for a in range(d):
+                dp += rho[i] * gvec[a] * (xv[a] - x[a, i])
+            pg = p[i] + dp
+            rg = eos_density(pg, eos[ph, RHO0], eos[ph, C0], eos[ph, GAMMA], eos[ph, PREF])
+            gs[G_P, g] = pg
+            gs[G_RHO, g] = rg
+            gs[G_C, g] = eos_sound_speed(rg, eos[ph, RHO0], eos[ph, C0], eos[ph, GAMMA])
+        else:
+            gs[G_P, g] = p[i]
+            gs[G_RHO, g] = rho[i]
+            gs[G_C, g] = c[i]
 
 
 @njit(cache=True)
 def with_ghosts(x, v0, u, omega, m, rho, p, c, h, phase, eos, walls, gvec):
-    """Extended particle set: the n fluid particles followed by their ghosts.
+    """Extended particle set: the n fluid particles followed by their ghosts
+    (those that exist now: delta < 2 h_max).
 
     Returns (xe, v0e, ue, omegae, me, rhoe, pe, ce, he, phasee, src) where
     src[g] is the fluid particle that ghost n + g mirrors."""
     d = x.shape[0]
     n = x.shape[1]
-    src, wa, wb = _ghost_sources(x, h, walls)
+    hmax = 0.0
+    for i in range(n):
+        if h[i] > hmax:
+            hmax = h[i]
+    cut = SUPPORT * hmax
+    src, gw = ghost_list(x, cut, walls)
     ng = src.shape[0]
+    gs = np.empty((5, ng))
+    gv = np.empty((3, d, ng))
+    gact = np.empty(ng, np.int8)
+    update_ghosts(x, v0, u, omega, rho, p, c, h, phase, eos, walls, gvec, src, gw, cut,
+                  gs, gv, gact)
     ne = n + ng
     xe = np.empty((d, ne))
     v0e = np.empty((d, ne))
@@ -113,44 +246,18 @@ def with_ghosts(x, v0, u, omega, m, rho, p, c, h, phase, eos, walls, gvec):
     ce[:n] = c
     he[:n] = h
     phasee[:n] = phase
-    xv = np.empty(d)
-    uv = np.empty(d)
-    vv = np.empty(d)
-    has_g = False
-    for a in range(d):
-        if gvec[a] != 0.0:
-            has_g = True
     for g in range(ng):
-        i = src[g]
         k = n + g
+        i = src[g]
         for a in range(d):
-            xv[a] = x[a, i]
-            uv[a] = u[a, i]
-            vv[a] = v0[a, i]
-        _mirror(xv, uv, vv, walls, wa[g], d)
-        if wb[g] >= 0:
-            _mirror(xv, uv, vv, walls, wb[g], d)
-        for a in range(d):
-            xe[a, k] = xv[a]
-            ue[a, k] = uv[a]
-            v0e[a, k] = vv[a]
-        omegae[k] = omega[i]
+            xe[a, k] = gv[G_X, a, g]
+            ue[a, k] = gv[G_U, a, g]
+            v0e[a, k] = gv[G_V0, a, g]
+        omegae[k] = gs[G_OMEGA, g]
         me[k] = m[i]
-        he[k] = h[i]
-        ph = phase[i]
-        phasee[k] = ph
-        if has_g:
-            # hydrostatic extrapolation of the pressure into the wall
-            dp = 0.0
-            for a in range(d):
-                dp += rho[i] * gvec[a] * (xv[a] - x[a, i])
-            pg = p[i] + dp
-            rg = eos_density(pg, eos[ph, RHO0], eos[ph, C0], eos[ph, GAMMA], eos[ph, PREF])
-            pe[k] = pg
-            rhoe[k] = rg
-            ce[k] = eos_sound_speed(rg, eos[ph, RHO0], eos[ph, C0], eos[ph, GAMMA])
-        else:
-            pe[k] = p[i]
-            rhoe[k] = rho[i]
-            ce[k] = c[i]
+        rhoe[k] = gs[G_RHO, g]
+        pe[k] = gs[G_P, g]
+        ce[k] = gs[G_C, g]
+        he[k] = gs[G_H, g]
+        phasee[k] = phase[i]
     return xe, v0e, ue, omegae, me, rhoe, pe, ce, he, phasee, src

@@ -261,10 +261,6 @@ def test_free_stream_with_walls(d, nside, scheme):
     assert np.abs(dy_nw[d + 2:]).max() > 1e-3 * p_scale
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "walls._ghost_sources builds no triple-corner ghost: in a 3D box the 8 vertex "
-    "regions lack the image -x, so a uniform state at rest is pushed "
-    "(observed |dq| ~ 5.5e-2 p dx^2 at the vertex particles, round-off elsewhere)"))
 def test_free_stream_with_walls_3d():
     rng = np.random.default_rng(0)
     d, nside = 3, 8

@@ -209,12 +209,6 @@ def test_no_ghost_beyond_two_hmax():
     assert out[-1].shape == (0,) and out[0].shape == (1, 5)
 
 
-TRIPLE_CORNER_REASON = (
-    "walls._ghost_sources mirrors a particle through at most two walls: in 3D, "
-    "near a vertex of three orthogonal walls the triple mirror (point reflection "
-    "-x) is missing, so the mirrored neighbourhood is incomplete")
-
-
 def test_3d_edge_ghosts():
     """3D, two orthogonal walls (an edge): 3 ghosts, the edge ghost being the
     reflection through the edge line (x, y) -> (-x, -y), z kept."""
@@ -230,7 +224,6 @@ def test_3d_edge_ghosts():
     assert got == sorted([(-x0, y0, z0), (x0, -y0, z0), (-x0, -y0, z0)])
 
 
-@pytest.mark.xfail(strict=True, reason=TRIPLE_CORNER_REASON)
 def test_3d_vertex_ghosts_point_reflection():
     rng = np.random.default_rng(7)
     pts = np.array([[0.01], [0.012], [0.008]])
@@ -243,4 +236,4 @@ def test_3d_vertex_ghosts_point_reflection():
     x0, y0, z0 = pts[:, 0]
     ref = sorted({(sx * x0, sy * y0, sz * z0) for sx in (1, -1) for sy in (1, -1)
                   for sz in (1, -1)} - {(x0, y0, z0)})
-    assert got == ref            # 7 images; got 6 (no (-x, -y, -z))
+    assert got == ref            # 7 images, the vertex one (-x, -y, -z) included

@@ -1,0 +1,93 @@
+"""Stability map: the largest stable acoustic CFL number per integrator and
+scheme option, found by bisection, printed as a table and written to
+reports/stability/cfl_limits.csv (and .md).
+
+A setting is stable at a CFL number C when the R1 gas column (dx = 0.125 m)
+runs to t_end (default 0.8 s: through the first impact peak) without a
+failure (non-finite state, non-positive density, particle escape, time-step
+collapse), with total energy never rising above its initial value by more
+than 0.1 % of the energy exchanged, and with the first peak within 5 % of the
+semi-analytic model (a run can stay bounded but be garbage).
+The bisection bypasses the input limit (numerics.cfl <= cfl_max) on purpose.
+
+    python benchmarks/stability_map.py [--t-end 0.8] [--tol 0.02] [--out reports/stability]
+"""
+import argparse
+import itertools
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from sphimpact.analysis import first_peak, reference
+from sphimpact.engine import simulate
+from sphimpact.errors import SimulationFailure
+from sphimpact.scene import load_scene
+
+
+def stable(overrides, cfl, t_end):
+    scene = load_scene("gas_column_1d", overrides + [f"numerics.t_end={t_end}",
+                                                      f"output.snapshot_every={t_end}"])
+    scene.data["numerics"]["cfl"] = float(cfl)   # bypass the input limit
+    ref = reference(scene)
+    try:
+        res = simulate(scene)
+    except SimulationFailure:
+        return False
+    except (ZeroDivisionError, ValueError, FloatingPointError):
+        return False
+    e = res.kinetic_energy + res.potential_energy + res.internal_energy
+    if not np.isfinite(e).all() or np.max(e - e[0]) > 1e-3 * np.max(res.kinetic_energy):
+        return False
+    peak, _ = first_peak(res.time, res.probe_pressure[0], res.p0, ref.t_peak)
+    return abs(peak / ((ref.p_peak - ref.p0) / ref.p0) - 1) < 0.05
+
+
+def limit(overrides, t_end, tol, lo=0.1, hi=4.0):
+    if not stable(overrides, lo, t_end):
+        return float("nan")
+    while stable(overrides, hi, t_end):
+        hi *= 1.5
+        if hi > 20:
+            return hi
+    while hi - lo > tol:
+        mid = 0.5 * (lo + hi)
+        if stable(overrides, mid, t_end):
+            lo = mid
+        else:
+            hi = mid
+    return lo
+
+
+def main():
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--t-end", type=float, default=0.8)
+    ap.add_argument("--tol", type=float, default=0.02)
+    ap.add_argument("--out", default="reports/stability")
+    args = ap.parse_args()
+    rows = []
+    for integ, muscl, renorm, riemann in itertools.product(
+            ("rk4", "ssprk3"), (True, False), (True, False), ("acoustic",)):
+        ov = [f"numerics.integrator={integ}", f"numerics.muscl={str(muscl).lower()}",
+              f"numerics.renormalization={str(renorm).lower()}", f"numerics.riemann={riemann}"]
+        c = limit(ov, args.t_end, args.tol)
+        rows.append({"integrator": integ, "muscl": muscl, "renormalization": renorm,
+                     "riemann": riemann, "cfl_limit": round(c, 3)})
+        print(f"{integ:7s} muscl={muscl!s:5s} renorm={renorm!s:5s} {riemann:8s} "
+              f"largest stable CFL = {c:.3f}", flush=True)
+    table = pd.DataFrame(rows)
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    table.to_csv(out / "cfl_limits.csv", index=False)
+    head = "| " + " | ".join(table.columns) + " |\n|" + "---|" * len(table.columns) + "\n"
+    body = "".join("| " + " | ".join(str(v) for v in row) + " |\n" for row in table.itertuples(index=False))
+    (out / "cfl_limits.md").write_text(
+        "# Largest stable acoustic CFL number (R1 gas column, dx = 0.125 m, "
+        f"to t = {args.t_end} s; bisection tolerance {args.tol})\n\n"
+        "Definition: dt = C min_i h_i / (c_i + |u_i - v0_i|), h = eta omega (eta = 1.5).\n"
+        "Regenerate: `python benchmarks/stability_map.py`.\n\n" + head + body)
+    print(table.to_string(index=False))
+
+
+if __name__ == "__main__":
+    main()
