@@ -19,7 +19,7 @@ import numpy as np
 from numba import njit
 
 from .neighbours import dim_tag
-from .renormalisation import invert_moments, split_by_class
+from .renormalisation import split_by_class
 
 MINMOD, VANLEER = 0, 1
 LIMITERS = {"minmod": MINMOD, "vanleer": VANLEER}

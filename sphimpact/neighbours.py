@@ -17,7 +17,7 @@ as long as
 
 since a pair outside the list was at least h_i + h_j + skin apart at the build,
 and each particle moved and grew by at most those bounds (a ghost moves as its
-source). ``verlet_check`` tests this every stage; the list is rebuilt
+source: the wall planes are fixed; a moving wall would add its displacement). ``verlet_check`` tests this every stage; the list is rebuilt
 (``build_neighbour_state``) when it fails. The stage result is therefore the
 same as with a fresh search (same pairs, same r, e, F), only the order in
 which pairs are summed can differ (round-off).

@@ -20,7 +20,7 @@ classes (the pairs of neighbours.find_pairs).
 import numpy as np
 from numba import njit
 
-from .neighbours import MIXED, SAME, WALL, dim_tag
+from .neighbours import SAME, WALL, dim_tag
 
 DET_MIN = 1.0e-3  # M is ~I in a full neighbourhood; below this, B = I
 
