@@ -70,25 +70,40 @@ def main():
           f"{r.n_steps * r.n_particles / r.wall_time_s:.3g} particle-steps/s, "
           f"{pairs / r.wall_time_s:.3g} pairs/s (whole step), {r.wall_time_s / r.n_steps * 1e6:.1f} "
           f"us/step, peak RSS {rss:.0f} MiB")
-    print("\ncost of each effect (R1 to t = 0.3 s; time per step):")
-    base = ["numerics.t_end=0.3"]
-    r0, _ = timed_run(base)
-    t_on = r0.wall_time_s / r0.n_steps
-    print(f"  {'all implied effects':<28} {t_on * 1e6:8.1f} us/step  ({', '.join(r0.effects)})")
-    for effect in ("muscl", "renormalization", "gravity"):
-        r1, _ = timed_run(base + [f"effects.disable=[\"{effect}\"]"])
-        t_off = r1.wall_time_s / r1.n_steps
-        print(f"  {'without ' + effect:<28} {t_off * 1e6:8.1f} us/step  "
-              f"(the effect costs {100 * (t_on - t_off) / t_on:+.0f} % of a step)")
-    # walls and interface: the shock tube (no gravity), with and without walls
-    from sphimpact.engine import simulate
+    print("\ncost of each effect: one right-hand-side evaluation on the same state "
+          "(R1 initial state; shock tube for walls), best of 5 x 200:")
+    from sphimpact.engine import Engine
     from sphimpact.scene import load_scene
-    for label, extra in (("shock tube, walls", []), ("shock tube, no walls", ["geometry.walls=false"])):
-        ov = ["numerics.dx=0.002"] + extra
-        simulate(load_scene("shock_tube_1d", ov + ["numerics.t_end=1e-6"]))
-        rr = simulate(load_scene("shock_tube_1d", ov))
-        print(f"  {label:<28} {rr.wall_time_s / rr.n_steps * 1e6:8.1f} us/step  "
-              f"({rr.n_particles} particles; {', '.join(rr.effects)})")
+    from sphimpact.setups import build
+
+    def rhs_time(kind, overrides):
+        scene = load_scene(kind, overrides)
+        setup = build(scene)
+        engine = Engine(scene, setup)
+        y = setup.y.copy()
+        engine.rhs(y)
+        best = 1e9
+        for _ in range(5):
+            t0 = time.perf_counter()
+            for _ in range(200):
+                engine.rhs(y)
+            best = min(best, (time.perf_counter() - t0) / 200)
+        return best, engine.effects
+
+    t_all, eff = rhs_time("gas_column_1d", [])
+    print(f"  {'R1, all implied effects':<30} {t_all * 1e6:8.1f} us/RHS  ({', '.join(eff)})")
+    for effect in ("muscl", "renormalization", "gravity"):
+        t_off, _ = rhs_time("gas_column_1d", [f"effects.disable=[\"{effect}\"]"])
+        print(f"  {'R1 without ' + effect:<30} {t_off * 1e6:8.1f} us/RHS  "
+              f"(the effect costs {100 * (t_all - t_off) / t_all:+.0f} % of an evaluation)")
+    ov = ["numerics.dx=0.002"]
+    t_w, eff = rhs_time("shock_tube_1d", ov)
+    t_nw, _ = rhs_time("shock_tube_1d", ov + ["geometry.walls=false"])
+    print(f"  {'shock tube (500), walls':<30} {t_w * 1e6:8.1f} us/RHS  ({', '.join(eff)})")
+    print(f"  {'shock tube (500), no walls':<30} {t_nw * 1e6:8.1f} us/RHS  "
+          f"(walls cost {100 * (t_w - t_nw) / t_w:+.0f} %)")
+    print("  (an evaluation includes the stage overhead; the single-RHS entry point "
+          "also re-checks the neighbour list)")
 
 
 if __name__ == "__main__":

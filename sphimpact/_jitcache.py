@@ -24,18 +24,29 @@ def sources_digest() -> str:
     return h.hexdigest()
 
 
+def _cache_dirs() -> list[Path]:
+    """Where numba keeps this package's kernels: beside the sources, or under
+    NUMBA_CACHE_DIR mirroring the source path (numba's user-provided locator)."""
+    dirs = [_PKG / "__pycache__"]
+    user = os.environ.get("NUMBA_CACHE_DIR")
+    if user:
+        dirs.append(Path(user) / str(_PKG).lstrip(os.sep))
+    return dirs
+
+
 def ensure_coherent_cache() -> None:
     try:
         digest = sources_digest()
         if _STAMP.exists() and _STAMP.read_text().strip() == digest:
             return
+        for cache in _cache_dirs():
+            if cache.is_dir():
+                for f in list(cache.glob("*.nbi")) + list(cache.glob("*.nbc")):
+                    try:
+                        f.unlink()
+                    except OSError:
+                        pass
         cache = _PKG / "__pycache__"
-        if cache.is_dir():
-            for f in list(cache.glob("*.nbi")) + list(cache.glob("*.nbc")):
-                try:
-                    f.unlink()
-                except OSError:
-                    pass
         cache.mkdir(exist_ok=True)
         tmp = _STAMP.with_name(f"{_STAMP.name}.{os.getpid()}")
         tmp.write_text(digest)

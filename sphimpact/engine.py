@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from . import __version__
-from .diagnostics import FAILURE_QUANTITY, PROBE_METHOD, record
+from .diagnostics import NON_FINITE, FAILURE_QUANTITY, PROBE_METHOD, record
 from .eos import primitives
 from .errors import InputError, SimulationFailure
 from .fluxes import RIEMANN_SOLVERS, same_phase_variant
@@ -125,7 +125,12 @@ class Engine:
     def advance(self, y, t, t_end, t_stop, dt_min, buf, nstep):
         """RK steps until t_stop (see rhs.stepper); returns (t, nstep, status,
         bad_particle, n_pairs)."""
-        return self._call(MODE_ADVANCE, y, t, t_end, t_stop, dt_min, buf, nstep, self._nody)
+        try:
+            return self._call(MODE_ADVANCE, y, t, t_end, t_stop, dt_min, buf, nstep, self._nody)
+        except (ZeroDivisionError, ValueError, IndexError, FloatingPointError):
+            # a compiled kernel met a degenerate state (e.g. an empty cell grid from
+            # non-finite positions): that is an unstable run, not a crash
+            return t, nstep, NON_FINITE, -1, 0
 
     def snapshot(self, y):
         d = self.d

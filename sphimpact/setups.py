@@ -181,7 +181,10 @@ def shock_tube_1d(scene) -> Setup:
     gas = [k for k, ph in enumerate(phases) if ph["eos"] == "perfect_gas"]
     p0 = float(table[gas[0], 3]) if gas else float(scene.data["right"]["p"])
     return Setup(_pack(x[None, :], omega, rho * omega, u[None, :]), phase, table,
-                 list(scene.phases), walls, probes, np.array([0.0]), np.array([length]),
+                 list(scene.phases), walls, probes,
+                 # an open tube (no walls) may expand freely
+                 np.array([0.0 if g["walls"] else -np.inf]),
+                 np.array([length if g["walls"] else np.inf]),
                  p0, float("nan"))
 
 
