@@ -39,9 +39,9 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from sphimpact.engine import simulate  # noqa: E402
-from sphimpact.riemann import exact_star, riemann_profile, state_from_pressure  # noqa: E402
+from sphimpact.riemann import riemann_profile  # noqa: E402
 from sphimpact.scene import load_scene  # noqa: E402
-from sphimpact.setups import resolved_phases  # noqa: E402
+from sphimpact.analysis import cell_widths, exact_star_state, shock_tube_exact_states  # noqa: E402
 
 GAS = {"eos": "perfect_gas", "rho0": 1.2, "c0": 343.0, "gamma": 1.4}
 K_GAS = GAS["rho0"] * GAS["c0"] ** 2 / GAS["gamma"]
@@ -72,30 +72,14 @@ def make_scene(case, dx, **numerics):
     return load_scene(scene_source(case), over)
 
 
-def exact_states(scene):
-    phases = {name: ph for name, ph in zip(scene.phases, resolved_phases(scene))}
-    out = []
-    for side in ("left", "right"):
-        st = scene.data[side]
-        ph = phases[st["phase"]]
-        out.append(state_from_pressure(st["p"], ph["rho0"], ph["c0"], ph["gamma"],
-                                       ph["p_ref"], u=st["u"]))
-    return out
 
 
-def star_state(left, right):
-    return exact_star(left["rho"], left["u"], right["rho"], right["u"],
-                      left["rho0"], left["c0"], left["gamma"], left["pref"],
-                      right["rho0"], right["c0"], right["gamma"], right["pref"])
 
 
-def cells(x, length):
-    edges = np.concatenate(([0.0], 0.5 * (x[1:] + x[:-1]), [length]))
-    return np.diff(edges)
 
 
 def measure(case, scene, r):
-    left, right = exact_states(scene)
+    left, right = shock_tube_exact_states(scene)
     geo = scene.data["geometry"]
     length, x0 = geo["length"], geo["interface"]
     t = float(r.snapshot_time[-1])
@@ -104,8 +88,8 @@ def measure(case, scene, r):
     p = r.snapshots["p"][-1][order]
     u = r.snapshots["u"][-1][order]
     ex = riemann_profile(x, t, x0, left, right)
-    dv = cells(x, length)
-    pstar, ustar, _, rstar_r = star_state(left, right)
+    dv = cell_widths(x, length)
+    pstar, ustar, _, rstar_r = exact_star_state(left, right)
     ep = float(np.sum(dv * np.abs(p - ex["p"])) / (length * abs(left["p"] - right["p"])))
     eu = float(np.sum(dv * np.abs(u - ex["u"])) / (length * abs(ustar)))
     plat = math.nan

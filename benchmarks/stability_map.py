@@ -5,7 +5,7 @@ reports/stability/cfl_limits.csv (and .md).
 A setting is stable at a CFL number C when the R1 gas column (dx = 0.125 m)
 runs to t_end (default 0.8 s: through the first impact peak) without a
 failure (non-finite state, non-positive density, particle escape, time-step
-collapse), with total energy never rising above its initial value by more
+collapse, or a runaway taking over 20 s of wall time where a stable run takes ~1 s), with total energy never rising above its initial value by more
 than 0.1 % of the energy exchanged, and with the first peak within 5 % of the
 semi-analytic model (a run can stay bounded but be garbage).
 The bisection bypasses the input limit (numerics.cfl <= cfl_max) on purpose.
@@ -14,6 +14,7 @@ The bisection bypasses the input limit (numerics.cfl <= cfl_max) on purpose.
 """
 import argparse
 import itertools
+import time
 from pathlib import Path
 
 import numpy as np
@@ -25,14 +26,24 @@ from sphimpact.errors import SimulationFailure
 from sphimpact.scene import load_scene
 
 
-def stable(overrides, cfl, t_end):
+class _Runaway(Exception):
+    """The run is taking far more steps than a stable one would (dt collapsing)."""
+
+
+def stable(overrides, cfl, t_end, budget_s=20.0):
     scene = load_scene("gas_column_1d", overrides + [f"numerics.t_end={t_end}",
                                                       f"output.snapshot_every={t_end}"])
     scene.data["numerics"]["cfl"] = float(cfl)   # bypass the input limit
     ref = reference(scene)
+    start = time.perf_counter()
+
+    def watchdog(t, t_end_):
+        if time.perf_counter() - start > budget_s:
+            raise _Runaway
+
     try:
-        res = simulate(scene)
-    except SimulationFailure:
+        res = simulate(scene, progress=watchdog)
+    except (SimulationFailure, _Runaway):
         return False
     except (ZeroDivisionError, ValueError, FloatingPointError):
         return False

@@ -29,6 +29,37 @@ def reference(scene):
         gas["rho0"], gas["c0"], gas["gamma"], g=scene.get("scene.gravity"), top="closed")
 
 
+def shock_tube_exact_states(scene):
+    """(left, right) state dicts of a shock-tube scene for riemann.riemann_profile,
+    with the engine's p_ref rule (setups.resolved_phases)."""
+    from .riemann import state_from_pressure
+    from .setups import resolved_phases
+    phases = dict(zip(scene.phases, resolved_phases(scene)))
+    out = []
+    for side in ("left", "right"):
+        st = scene.data[side]
+        ph = phases[st["phase"]]
+        out.append(state_from_pressure(st["p"], ph["rho0"], ph["c0"], ph["gamma"],
+                                       ph["p_ref"], u=st["u"]))
+    return tuple(out)
+
+
+def exact_star_state(left, right):
+    """Exact (p*, u*, rho*_L, rho*_R) of two state dicts."""
+    from .riemann import exact_star
+    return exact_star(left["rho"], left["u"], right["rho"], right["u"],
+                      left["rho0"], left["c0"], left["gamma"], left["pref"],
+                      right["rho0"], right["c0"], right["gamma"], right["pref"])
+
+
+def cell_widths(x, length):
+    """1D cell widths of sorted positions in [0, length]: from the midpoint with
+    the left neighbour (or the wall) to the one with the right neighbour."""
+    x = np.asarray(x)
+    edges = np.concatenate(([0.0], 0.5 * (x[1:] + x[:-1]), [length]))
+    return np.diff(edges)
+
+
 def first_peak(time, pressure, p0, t_ref=None):
     """(gauge peak (p - p0)/p0, its time) of a probe trace: the maximum over the
     first oscillation (t < 1.5 t_ref) when the reference peak time is known,

@@ -43,9 +43,9 @@ import numpy as np
 import pytest
 
 from sphimpact.engine import simulate
-from sphimpact.riemann import exact_star, riemann_profile, state_from_pressure
+from sphimpact.riemann import riemann_profile
 from sphimpact.scene import load_scene
-from sphimpact.setups import resolved_phases
+from sphimpact.analysis import cell_widths, exact_star_state, shock_tube_exact_states
 
 # ---------------------------------------------------------------------------
 # cases
@@ -88,36 +88,16 @@ def run(case: str, dx: float, riemann: str = "acoustic"):
     return simulate(make_scene(case, dx, riemann=riemann))
 
 
-def exact_states(scene):
-    """Left/right state dicts for riemann_profile, with the engine's p_ref rule."""
-    phases = {name: ph for name, ph in zip(scene.phases, resolved_phases(scene))}
-    out = []
-    for side in ("left", "right"):
-        st = scene.data[side]
-        ph = phases[st["phase"]]
-        out.append(state_from_pressure(st["p"], ph["rho0"], ph["c0"], ph["gamma"],
-                                       ph["p_ref"], u=st["u"]))
-    return out
 
 
-def star_state(left, right):
-    """Exact (p*, u*, rho*_L, rho*_R)."""
-    return exact_star(left["rho"], left["u"], right["rho"], right["u"],
-                      left["rho0"], left["c0"], left["gamma"], left["pref"],
-                      right["rho0"], right["c0"], right["gamma"], right["pref"])
 
 
-def cells(x, length):
-    """1D cell widths: from the midpoint with the left neighbour (or the wall)
-    to the midpoint with the right neighbour (or the wall); sums to length."""
-    edges = np.concatenate(([0.0], 0.5 * (x[1:] + x[:-1]), [length]))
-    return np.diff(edges)
 
 
 def errors(r):
     """(L1(p), L1(u)) at the last snapshot, normalised as in the module docstring."""
     scene = load_scene(r.scene)
-    left, right = exact_states(scene)
+    left, right = shock_tube_exact_states(scene)
     length = scene.data["geometry"]["length"]
     x0 = scene.data["geometry"]["interface"]
     t = float(r.snapshot_time[-1])
@@ -125,8 +105,8 @@ def errors(r):
     order = np.argsort(x)
     x = x[order]
     ex = riemann_profile(x, t, x0, left, right)
-    dv = cells(x, length)
-    _, ustar, _, _ = star_state(left, right)
+    dv = cell_widths(x, length)
+    _, ustar, _, _ = exact_star_state(left, right)
     ep = np.sum(dv * np.abs(r.snapshots["p"][-1][order] - ex["p"])) / (
         length * abs(left["p"] - right["p"]))
     eu = np.sum(dv * np.abs(r.snapshots["u"][-1][order] - ex["u"])) / (length * abs(ustar))
@@ -232,15 +212,15 @@ def plateau(r):
     """(mean p, mean rho, mean omega/cell - 1) over the central half of the
     shocked (right star) region, and the exact (p*, rho*_R)."""
     scene = load_scene(r.scene)
-    left, right = exact_states(scene)
-    pstar, ustar, _, rstar_r = star_state(left, right)
+    left, right = shock_tube_exact_states(scene)
+    pstar, ustar, _, rstar_r = exact_star_state(left, right)
     x0 = scene.data["geometry"]["interface"]
     t = float(r.snapshot_time[-1])
     shock_speed = rstar_r * ustar / (rstar_r - right["rho"])  # mass RH, u_R = 0
     xc, xs = x0 + ustar * t, x0 + shock_speed * t
     x = r.snapshots["x"][-1]
     sel = (x > xc + 0.25 * (xs - xc)) & (x < xs - 0.25 * (xs - xc))
-    dv = cells(x, scene.data["geometry"]["length"])
+    dv = cell_widths(x, scene.data["geometry"]["length"])
     return (float(r.snapshots["p"][-1][sel].mean()), float(r.snapshots["rho"][-1][sel].mean()),
             float(np.mean(r.snapshots["volume"][-1][sel] / dv[sel] - 1.0)), pstar, rstar_r)
 
@@ -353,8 +333,8 @@ def test_conservation(case, dx):
         assert np.all(np.abs(mk / mass[k, 0] - 1.0) < MASS_RTOL)
 
     scene = load_scene(r.scene)
-    left, right = exact_states(scene)
-    _, ustar, _, _ = star_state(left, right)
+    left, right = shock_tube_exact_states(scene)
+    _, ustar, _, _ = exact_star_state(left, right)
     scale = m[0].sum() * abs(ustar)
     mom = (m * r.snapshots["u"]).sum(axis=1)
     p_walls = r.snapshots["p"][0, 0] - r.snapshots["p"][0, -1]
