@@ -23,7 +23,9 @@ class ButcherTable:
     a: tuple            # lower-triangular stage coefficients
     b: tuple            # weights
     c: tuple            # nodes
-    cfl_max: float      # largest CFL accepted as input (validation limit)
+    cfl_max: float      # largest CFL accepted as input: just under the measured
+                        # stability limit with MUSCL (reports/stability/cfl_limits.md:
+                        # rk4 1.87, ssprk3 1.68; first order 1.62 / 1.40)
     cfl_default: float
 
 
@@ -33,7 +35,7 @@ RK4 = ButcherTable(
     a=((), (0.5,), (0.0, 0.5), (0.0, 0.0, 1.0)),
     b=(1 / 6, 1 / 3, 1 / 3, 1 / 6),
     c=(0.0, 0.5, 0.5, 1.0),
-    cfl_max=2.0,
+    cfl_max=1.85,
     cfl_default=1.0,
 )
 
@@ -44,7 +46,7 @@ SSPRK3 = ButcherTable(
     a=((), (1.0,), (0.25, 0.25)),
     b=(1 / 6, 1 / 6, 2 / 3),
     c=(0.0, 1.0, 0.5),
-    cfl_max=1.5,
+    cfl_max=1.65,
     cfl_default=0.8,
 )
 

@@ -304,7 +304,7 @@ RULES = [
     (GC, ["numerics.cfl=0"], "numerics.cfl"),
     (GC, ["numerics.cfl=-1"], "numerics.cfl"),
     (GC, ["numerics.cfl=2.01"], "numerics.cfl"),
-    (GC, ["numerics.integrator=ssprk3", "numerics.cfl=1.6"], "numerics.cfl"),
+    (GC, ["numerics.integrator=ssprk3", "numerics.cfl=1.7"], "numerics.cfl"),
     (GC, ["numerics.integrator=euler"], "numerics.integrator"),
     (GC, ["numerics.riemann=hllc"], "numerics.riemann"),
     (GC, ["numerics.limiter=superbee"], "numerics.limiter"),
@@ -364,9 +364,9 @@ def test_messages_say_the_fix():
 
 
 def test_limits_are_inclusive():
-    load_scene(None, ["numerics.cfl=2.0", "numerics.eta=1.0", "numerics.dx=0.5", "scene.scale=1",
+    load_scene(None, ["numerics.cfl=1.85", "numerics.eta=1.0", "numerics.dx=0.5", "scene.scale=1",
                       "scene.gravity=0"])
-    load_scene(None, ["numerics.integrator=ssprk3", "numerics.cfl=1.5", "numerics.eta=3.0"])
+    load_scene(None, ["numerics.integrator=ssprk3", "numerics.cfl=1.65", "numerics.eta=3.0"])
     load_scene("shock_tube_1d", ["geometry.interface=0.02", "numerics.dx=0.005"])
 
 

@@ -41,6 +41,13 @@ CASES = [
     ("deep_fall", ["phases.gas.rho0=0.2", "geometry.gas_below=4.0", "geometry.liquid=8.0",
                    "geometry.gas_above=1.0"], 2, (-0.15, 0.15), ()),
     ("R1_20_periods", [], 20, 0.02, (pytest.mark.slow,)),
+    # each integrator at 90 % of its measured stability limit
+    # (reports/stability/cfl_limits.md), MUSCL and first order
+    ("rk4_cfl90_muscl", ["numerics.cfl=1.68"], 1, 0.02, ()),
+    ("ssprk3_cfl90_muscl", ["numerics.integrator=ssprk3", "numerics.cfl=1.515"], 1, 0.02, ()),
+    ("rk4_cfl90_first_order", ["numerics.cfl=1.46", "numerics.muscl=false"], 1, 0.03, ()),
+    ("ssprk3_cfl90_first_order", ["numerics.integrator=ssprk3", "numerics.cfl=1.255",
+                                  "numerics.muscl=false"], 1, 0.03, ()),
 ]
 
 
@@ -84,8 +91,13 @@ def test_hard_case_stays_stable(name, overrides, periods, tol):
     peak, t_peak = first_peak(res.time, res.probe_pressure[0], res.p0, ref.t_peak)
     ref_peak = (ref.p_peak - ref.p0) / ref.p0
     err = peak / ref_peak - 1
+    mass_err = np.max(np.abs(res.phase_mass / res.phase_mass[:, :1] - 1))
+    e = res.kinetic_energy + res.potential_energy + res.internal_energy
+    drop = (e[0] - e[-1]) / np.max(res.kinetic_energy)
     print(f"{name}: S = {ref.S:.4g}, peak {peak:.4g} vs model {ref_peak:.4g} ({err:+.2%}), "
-          f"energy rise {rise:.3g} J/m2, steps {res.n_steps}")
+          f"energy rise {rise:.3g} J/m2 ({rise / np.max(res.kinetic_energy):.2e} of max KE), "
+          f"energy dissipated {drop:.2%} of max KE, mass error {mass_err:.1e}, "
+          f"min p {res.probe_pressure.min() / res.p0:.3f} p0, steps {res.n_steps}")
     if isinstance(tol, tuple):
         assert tol[0] < err < tol[1]
     else:
