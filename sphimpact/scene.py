@@ -31,6 +31,7 @@ from pathlib import Path
 from typing import Any, Callable, Iterable, Mapping
 
 from sphimpact.errors import InputError
+from sphimpact.effects import EFFECTS
 
 __all__ = [
     "BUILTIN_DIR",
@@ -50,7 +51,7 @@ DEFAULT_SCENE = "gas_column_1d"
 
 #: Names of the effects a scene can imply, in assembly order. The engine
 #: imports this tuple; ``[effects] disable`` entries must come from it.
-EFFECT_NAMES = ("gravity", "walls", "interface", "muscl", "renormalization", "shifting")
+EFFECT_NAMES = tuple(EFFECTS)  # effects.py describes each one
 
 EOS_NAMES = ("perfect_gas", "tait")
 INIT_NAMES = ("uniform", "hydrostatic")
