@@ -293,3 +293,4 @@ def test_progress_callback_is_robust():
     p(0.3, 1.5)       # after close: no-op
     q = cli_module._Progress(load_scene(), enabled=False)
     q(0.1, 1.5)
+    assert True  # reaching here: no call above raised (clamping, missing t_end, after close)

@@ -364,10 +364,13 @@ def test_messages_say_the_fix():
 
 
 def test_limits_are_inclusive():
-    load_scene(None, ["numerics.cfl=1.85", "numerics.eta=1.0", "numerics.dx=0.5", "scene.scale=1",
-                      "scene.gravity=0"])
-    load_scene(None, ["numerics.integrator=ssprk3", "numerics.cfl=1.65", "numerics.eta=3.0"])
-    load_scene("shock_tube_1d", ["geometry.interface=0.02", "numerics.dx=0.005"])
+    # each boundary value is accepted (load_scene raises InputError otherwise)
+    a = load_scene(None, ["numerics.cfl=1.85", "numerics.eta=1.0", "numerics.dx=0.5", "scene.scale=1",
+                          "scene.gravity=0"])
+    b = load_scene(None, ["numerics.integrator=ssprk3", "numerics.cfl=1.65", "numerics.eta=3.0"])
+    c = load_scene("shock_tube_1d", ["geometry.interface=0.02", "numerics.dx=0.005"])
+    assert a.get("numerics.cfl") == 1.85 and b.get("numerics.cfl") == 1.65
+    assert c.get("geometry.interface") == 0.02
 
 
 def test_file_errors_name_the_file(tmp_path):
