@@ -14,7 +14,7 @@ import numpy as np
 from sphimpact.eos import phase_table, primitives
 from sphimpact.neighbours import find_pairs, classify_pairs
 from sphimpact import fluxes as F
-from sphimpact.renormalisation import split_by_class, moments_fluid, invert_moments, pair_vectors_fluid
+from sphimpact.renormalisation import split_by_class, invert_moments, pair_vectors_fluid
 from sphimpact.muscl import same_phase_sums_fluid, apply_correction
 K=1.2*343**2/1.4
 EOS=phase_table([dict(rho0=1000.0,c0=1500.0,gamma=7.0,p_ref=K)])

@@ -79,7 +79,8 @@ class Engine:
         self.kernel = stepper_for(sw)          # compiled on first use (or loaded from cache)
         self.nl = empty_neighbour_state(d, n)  # Verlet list, kept between calls
         self.dtag = dim_tag(d)                 # compiles the stepper for this dimension
-        n_col = 2 + len(setup.probes) + setup.eos.shape[0] + 3
+        # diagnostics rows: t, dt, probes, mass per phase, kinetic/potential/internal energy
+        self.n_col = n_col = 2 + len(setup.probes) + setup.eos.shape[0] + 3
         self.ws = workspace(d, n, len(self.table.b), n_col, bool(sw[SW_RENORM]),
                             bool(sw[SW_MUSCL]))
         self.n_pairs = 0
@@ -157,7 +158,7 @@ def simulate(scene, progress=None) -> RunResult:
     snap_every = float(scene.data["output"]["snapshot_every"])
     nprobe = len(setup.probes)
     nphase = setup.eos.shape[0]
-    ncol = 2 + nprobe + nphase + 3
+    ncol = engine.n_col
 
     # Compile (or load from the cache) every kernel this scene uses, timed apart.
     t_c = time.perf_counter()

@@ -74,6 +74,28 @@ def dim_tag(d):
 # Cell grid and candidate search
 # ---------------------------------------------------------------------------
 
+@njit(cache=True, inline="always")
+def _keep_pair(i, j, x, h_i, xj, hj, jj, pi, pj, rr, ee, ff, k, d):
+    """Write pair (i, j) at slot k if 0 < r < 2 h_ij (j's position is xj[:, jj]);
+    return the next free slot."""
+    r2 = 0.0
+    for a in range(d):
+        dxa = xj[a, jj] - x[a, i]
+        r2 += dxa * dxa
+    hij = 0.5 * (h_i + hj)
+    rc = SUPPORT * hij
+    if r2 >= rc * rc or r2 == 0.0:
+        return k
+    r = np.sqrt(r2)
+    pi[k] = i
+    pj[k] = j
+    rr[k] = r
+    for a in range(d):
+        ee[a, k] = (xj[a, jj] - x[a, i]) / r
+    ff[k] = kernel_dwdr(r, hij, d)
+    return k + 1
+
+
 @njit(cache=True)
 def fluid_pair_geometry(cij, c0, c1, x, h, pi, pj, rr, ee, ff, k, dtag):
     """Keep the fluid-fluid candidates [c0, c1) inside the support,
@@ -82,22 +104,7 @@ def fluid_pair_geometry(cij, c0, c1, x, h, pi, pj, rr, ee, ff, k, dtag):
     for c in range(c0, c1):
         i = cij[0, c]
         j = cij[1, c]
-        r2 = 0.0
-        for a in range(d):
-            dxa = x[a, j] - x[a, i]
-            r2 += dxa * dxa
-        hij = 0.5 * (h[i] + h[j])
-        rc = SUPPORT * hij
-        if r2 >= rc * rc or r2 == 0.0:
-            continue
-        r = np.sqrt(r2)
-        pi[k] = i
-        pj[k] = j
-        rr[k] = r
-        for a in range(d):
-            ee[a, k] = (x[a, j] - x[a, i]) / r
-        ff[k] = kernel_dwdr(r, hij, d)
-        k += 1
+        k = _keep_pair(i, j, x, h[i], x, h[j], j, pi, pj, rr, ee, ff, k, d)
     return k
 
 
@@ -108,24 +115,8 @@ def wall_pair_geometry(cij, c0, c1, x, h, xg, hg, gact, pi, pj, rr, ee, ff, k, d
     for c in range(c0, c1):
         i = cij[0, c]
         g = cij[1, c]
-        if gact[g] == 0:
-            continue
-        r2 = 0.0
-        for a in range(d):
-            dxa = xg[a, g] - x[a, i]
-            r2 += dxa * dxa
-        hij = 0.5 * (h[i] + hg[g])
-        rc = SUPPORT * hij
-        if r2 >= rc * rc or r2 == 0.0:
-            continue
-        r = np.sqrt(r2)
-        pi[k] = i
-        pj[k] = g
-        rr[k] = r
-        for a in range(d):
-            ee[a, k] = (xg[a, g] - x[a, i]) / r
-        ff[k] = kernel_dwdr(r, hij, d)
-        k += 1
+        if gact[g] != 0:
+            k = _keep_pair(i, g, x, h[i], xg, hg[g], g, pi, pj, rr, ee, ff, k, d)
     return k
 
 
@@ -144,7 +135,7 @@ def empty_neighbour_state(d, n):
 @njit(cache=True)
 def verlet_check(x, h, nl):
     """(list still exact, h_min, h_max) for the stage positions x and lengths h."""
-    xb, hb, vf, cij, cb = nl[0], nl[1], nl[2], nl[3], nl[4]
+    xb, hb, vf, cb = nl[0], nl[1], nl[2], nl[4]
     d = x.shape[0]
     n = x.shape[1]
     hmax = 0.0

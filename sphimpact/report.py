@@ -217,7 +217,7 @@ def _load_run(sweep_dir: Path, row: dict) -> RunData:
         law = str(ds.attrs.get("scaling_law", "none"))
     finally:
         ds.close()
-    ref = reference(scene) if scene.kind == "gas_column_1d" else None
+    ref = reference(scene)   # None for scenes without a semi-analytic reference
     return RunData(row, scene, t, p, p0, scale, law, ref)
 
 

@@ -117,7 +117,6 @@ def stepper(walls, renorm, muscl, interface, gravity, same_variant, riemann):
 
         Returns (t, nstep, status, bad_particle, n_pairs, nl)."""
         d = dtag.ndim
-        n = y.shape[1]
         rho, u, p, c, h, ball, bsame, grad, ks, ystage, col = ws
         k0 = np.int64(0)   # (a literal 0 would compile a second version of each callee)
         npairs = 0

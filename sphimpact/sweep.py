@@ -25,7 +25,6 @@ import sys
 import time
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 
 from .campaign import Campaign, Run
@@ -208,12 +207,13 @@ def build_index(campaign: Campaign, out) -> pd.DataFrame:
         row = run.parameters()
         path = run_path(out, run)
         row["file"] = str(path.relative_to(out))
-        state = run_state(out, run)
-        row["status"] = state
-        if state in ("complete", "failed"):
+        row["status"] = "pending"
+        try:   # one read per file: a missing, truncated or corrupt file is pending
             ds = read_run(path)
-            row.update(summary(ds))
-            ds.close()
+        except Exception:
+            ds = None
+        if ds is not None and "probe_pressure" in ds:
+            row.update(summary(ds))   # status from the file: complete or failed
         rows.append(row)
     index = pd.DataFrame(rows)
     tmp = out / f".index.csv.tmp-{os.getpid()}"
