@@ -10,7 +10,13 @@ than 0.1 % of the energy exchanged, and with the first peak within 5 % of the
 semi-analytic model (a run can stay bounded but be garbage).
 The bisection bypasses the input limit (numerics.cfl <= cfl_max) on purpose.
 
+``--case falling_patch_2d``: the 2D falling patch (R1, dx = 0.25 m, no
+shifting, to t_end = 0.65 s: through the impact); the peak criterion compares
+the bottom-centre peak with the run at C = 0.3 (there is no analytic curve),
+budget 300 s per run; written to cfl_limits_2d.csv / .md.
+
     python benchmarks/stability_map.py [--t-end 0.8] [--tol 0.02] [--out reports/stability]
+    python benchmarks/stability_map.py --case falling_patch_2d --t-end 0.65 --tol 0.05
 """
 import argparse
 import itertools
@@ -30,11 +36,29 @@ class _Runaway(Exception):
     """The run is taking far more steps than a stable one would (dt collapsing)."""
 
 
-def stable(overrides, cfl, t_end, budget_s=20.0):
-    scene = load_scene("gas_column_1d", overrides + [f"numerics.t_end={t_end}",
-                                                      f"output.snapshot_every={t_end}"])
+CASES = {"gas_column_1d": ([], 20.0),
+         "falling_patch_2d": (["numerics.dx=0.25", "numerics.shifting=false"], 300.0)}
+_REF2D = {}
+
+
+def _scene(case, overrides, cfl, t_end):
+    scene = load_scene(case, CASES[case][0] + overrides + [f"numerics.t_end={t_end}",
+                                                           f"output.snapshot_every={t_end}"])
     scene.data["numerics"]["cfl"] = float(cfl)   # bypass the input limit
-    ref = reference(scene)
+    return scene
+
+
+def _peak_2d(res):
+    return float(np.max(res.probe_pressure[0]) - res.p0)
+
+
+def stable(overrides, cfl, t_end, case="gas_column_1d"):
+    budget_s = CASES[case][1]
+    scene = _scene(case, overrides, cfl, t_end)
+    if case == "gas_column_1d":
+        ref = reference(scene)
+    elif tuple(overrides) not in _REF2D:
+        _REF2D[tuple(overrides)] = _peak_2d(simulate(_scene(case, overrides, 0.3, t_end)))
     start = time.perf_counter()
 
     def watchdog(t, t_end_):
@@ -50,20 +74,22 @@ def stable(overrides, cfl, t_end, budget_s=20.0):
     e = res.kinetic_energy + res.potential_energy + res.internal_energy
     if not np.isfinite(e).all() or np.max(e - e[0]) > 1e-3 * np.max(res.kinetic_energy):
         return False
+    if case != "gas_column_1d":
+        return abs(_peak_2d(res) / _REF2D[tuple(overrides)] - 1) < 0.05
     peak, _ = first_peak(res.time, res.probe_pressure[0], res.p0, ref.t_peak)
     return abs(peak / ((ref.p_peak - ref.p0) / ref.p0) - 1) < 0.05
 
 
-def limit(overrides, t_end, tol, lo=0.1, hi=4.0):
-    if not stable(overrides, lo, t_end):
+def limit(overrides, t_end, tol, lo=0.1, hi=4.0, case="gas_column_1d"):
+    if not stable(overrides, lo, t_end, case):
         return float("nan")
-    while stable(overrides, hi, t_end):
+    while stable(overrides, hi, t_end, case):
         hi *= 1.5
         if hi > 20:
             return hi
     while hi - lo > tol:
         mid = 0.5 * (lo + hi)
-        if stable(overrides, mid, t_end):
+        if stable(overrides, mid, t_end, case):
             lo = mid
         else:
             hi = mid
@@ -75,13 +101,16 @@ def main():
     ap.add_argument("--t-end", type=float, default=0.8)
     ap.add_argument("--tol", type=float, default=0.02)
     ap.add_argument("--out", default="reports/stability")
+    ap.add_argument("--case", default="gas_column_1d", choices=sorted(CASES))
     args = ap.parse_args()
+    two_d = args.case != "gas_column_1d"
     rows = []
     for integ, muscl, renorm, riemann in itertools.product(
-            ("rk4", "ssprk3"), (True, False), (True, False), ("acoustic",)):
+            ("rk4", "ssprk3"), (True, False), (True,) if two_d else (True, False), ("acoustic",)):
         ov = [f"numerics.integrator={integ}", f"numerics.muscl={str(muscl).lower()}",
               f"numerics.renormalization={str(renorm).lower()}", f"numerics.riemann={riemann}"]
-        c = limit(ov, args.t_end, args.tol)
+        c = limit(ov, args.t_end, args.tol, 0.3 if two_d else 0.1, 0.8 if two_d else 4.0,
+                  args.case)
         rows.append({"integrator": integ, "muscl": muscl, "renormalization": renorm,
                      "riemann": riemann, "cfl_limit": round(c, 3)})
         print(f"{integ:7s} muscl={muscl!s:5s} renorm={renorm!s:5s} {riemann:8s} "
@@ -89,14 +118,19 @@ def main():
     table = pd.DataFrame(rows)
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    table.to_csv(out / "cfl_limits.csv", index=False)
+    stem = "cfl_limits_2d" if two_d else "cfl_limits"
+    what = ("R1 falling patch 2D, dx = 0.25 m, no shifting" if two_d
+            else "R1 gas column, dx = 0.125 m")
+    table.to_csv(out / f"{stem}.csv", index=False)
     head = "| " + " | ".join(table.columns) + " |\n|" + "---|" * len(table.columns) + "\n"
     body = "".join("| " + " | ".join(str(v) for v in row) + " |\n" for row in table.itertuples(index=False))
-    (out / "cfl_limits.md").write_text(
-        "# Largest stable acoustic CFL number (R1 gas column, dx = 0.125 m, "
+    cmd = "python benchmarks/stability_map.py" + (
+        f" --case {args.case} --t-end {args.t_end} --tol {args.tol}" if two_d else "")
+    (out / f"{stem}.md").write_text(
+        f"# Largest stable acoustic CFL number ({what}, "
         f"to t = {args.t_end} s; bisection tolerance {args.tol})\n\n"
-        "Definition: dt = C min_i h_i / (c_i + |u_i - v0_i|), h = eta omega (eta = 1.5).\n"
-        "Regenerate: `python benchmarks/stability_map.py`.\n\n" + head + body)
+        "Definition: dt = C min_i h_i / (c_i + |u_i - v0_i|), h = eta omega^(1/d) (eta = 1.5).\n"
+        f"Regenerate: `{cmd}`.\n\n" + head + body)
     print(table.to_string(index=False))
 
 

@@ -100,4 +100,132 @@ def summary(ds) -> dict:
         ref_peak = (ref.p_peak - ref.p0) / ref.p0
         row.update(ref_peak=ref_peak, ref_t_peak=ref.t_peak, peak_error=peak / ref_peak - 1.0,
                    t_peak_error=t_peak / ref.t_peak - 1.0)
+    if scene.kind == "falling_patch_2d" and "interface_velocity" in ds:
+        row.update(patch_metrics(ds))
+    return row
+
+
+# --------------------------------------------------------------------------
+# 2D falling patch (PHYSICS.md §5, Table 2)
+# --------------------------------------------------------------------------
+
+def free_fall(scene):
+    """(touch-down time, touch-down speed) of the patch in free fall from the
+    drop height (no gas): t = sqrt(2 h / g), v = g t."""
+    g = scene.get("scene.gravity")
+    t = math.sqrt(2.0 * scene.get("geometry.drop_height") / g)
+    return t, g * t
+
+
+def rise_time(time, pressure, p0, fraction=0.1):
+    """First time the gauge pressure exceeds ``fraction`` of its maximum."""
+    gauge = np.asarray(pressure) - p0
+    k = int(np.argmax(gauge > fraction * np.max(gauge)))
+    return float(np.asarray(time)[k])
+
+
+def pulse_width(time, pressure, p0, fraction=0.5):
+    """Duration of the first pulse above ``fraction`` of the maximum gauge pressure
+    (contiguous around the maximum)."""
+    t = np.asarray(time)
+    gauge = np.asarray(pressure) - p0
+    k = int(np.argmax(gauge))
+    above = gauge >= fraction * gauge[k]
+    a = k
+    while a > 0 and above[a - 1]:
+        a -= 1
+    b = k
+    while b < len(t) - 1 and above[b + 1]:
+        b += 1
+    return float(t[b] - t[a])
+
+
+def dominant_frequency(time, pressure, t_from, t_to=None):
+    """Frequency (Hz) of the largest spectral peak of the pressure trace on
+    [t_from, t_to], resampled uniformly, mean removed, Hann window."""
+    t = np.asarray(time)
+    p = np.asarray(pressure)
+    t_to = t[-1] if t_to is None else t_to
+    sel = (t >= t_from) & (t <= t_to)
+    if sel.sum() < 16:
+        return math.nan
+    n = 4096
+    tu = np.linspace(t[sel][0], t[sel][-1], n)
+    pu = np.interp(tu, t[sel], p[sel])
+    pu = (pu - pu.mean()) * np.hanning(n)
+    spec = np.abs(np.fft.rfft(pu))
+    freq = np.fft.rfftfreq(n, tu[1] - tu[0])
+    spec[0] = 0.0
+    return float(freq[int(np.argmax(spec))])
+
+
+def gas_in_liquid(x, y, phase, h, gas_id, walls=()):
+    """Gas particles inside the liquid bulk: every neighbour within 2 h is
+    liquid and no wall is within 2 h (a gas particle under liquid at a wall is
+    gas trapped against the wall, not in the bulk). ``walls``: (axis, position)
+    of the solid walls (a symmetry plane is not one: across it the particle's
+    mirror neighbours are liquid too). Returns their indices."""
+    from scipy.spatial import cKDTree
+    pts = np.column_stack((x, y))
+    tree = cKDTree(pts)
+    out = []
+    for i in np.flatnonzero(phase == gas_id):
+        if any(abs(pts[i, a] - pos) < 2.0 * h[i] for a, pos in walls):
+            continue
+        nb = [j for j in tree.query_ball_point(pts[i], 2.0 * h[i]) if j != i]
+        if nb and np.all(phase[nb] != gas_id):
+            out.append(int(i))
+    return np.array(out, dtype=int)
+
+
+def patch_walls(scene):
+    """(axis, position) of the solid walls of a falling-patch tank."""
+    W, H = scene.get("geometry.tank_width"), scene.get("geometry.tank_height")
+    walls = [(0, 0.5 * W), (1, 0.0), (1, H)]
+    if not scene.get("geometry.symmetry"):
+        walls.append((0, -0.5 * W))
+    return walls
+
+
+def patch_metrics(ds) -> dict:
+    """Acceptance quantities of a falling-patch run (model-scale units).
+
+    v_04: interface velocity on the centre line at 0.4 s full-scale time
+    (0.4/sqrt(lambda) model scale) and its error against free fall; rise time
+    of the bottom-centre pressure (10 % of its maximum); gauge peak and its
+    time; pulse width at half maximum; the gas layer left under the liquid at
+    the centre line at the end (interface height and gas particles below it);
+    gas particles inside the liquid bulk at the end (gas_in_liquid); the
+    minimum filling ratio; the largest relative change of a phase's mass."""
+    scene = scene_of(ds)
+    lam = 1.0 / scene.get("scene.scale")
+    g = scene.get("scene.gravity")
+    t = ds["time"].values
+    p0 = float(ds.attrs["p0"])
+    p = ds["probe_pressure"].values[0]      # bottom centre
+    vz = ds["interface_velocity"].values[0]
+    zi = ds["interface_height"].values[0]
+    t04 = 0.4 / math.sqrt(lam)
+    v04 = float(np.interp(t04, t, vz)) if t[-1] >= t04 else math.nan   # (no clamping)
+    row = {"v_interface_04": v04, "free_fall_04": -g * t04,
+           "free_fall_error_04": v04 / (-g * t04) - 1.0}
+    row["rise_time"] = rise_time(t, p, p0)
+    k = int(np.argmax(p))
+    row["peak_gauge_Pa"] = float(p[k] - p0)
+    row["t_peak"] = float(t[k])
+    row["pulse_width"] = pulse_width(t, p, p0)
+    row["interface_height_end"] = float(zi[-1])
+    ph = ds["phase"].values[-1]
+    xs, ys = ds["x"].values[-1], ds["y"].values[-1]
+    names = [str(n) for n in ds["phase_name"].values]
+    gas_id = names.index("gas")
+    dx = scene.get("numerics.dx")
+    col = np.abs(xs) < 2.0 * dx
+    row["gas_under_liquid_end"] = int(np.sum(col & (ph == gas_id) & (ys < zi[-1])))
+    row["gas_in_liquid_end"] = int(len(gas_in_liquid(xs, ys, ph, ds["h"].values[-1], gas_id,
+                                                     patch_walls(scene))))
+    if "filling_min" in ds:
+        row["filling_min"] = float(np.nanmin(ds["filling_min"].values))
+    m = ds["phase_mass"].values
+    row["mass_error"] = float(np.max(np.abs(m / m[:, :1] - 1.0)))
     return row

@@ -37,7 +37,7 @@ from .theory import SCALING_LAWS, froude_factors, impact_number, perfect_gas_p0
 
 CAMPAIGN_KEYS = {"campaign", "defaults", "case", "axis", "scaling"}
 CASE_KEYS = {"name", "set", "expect"}
-SCALING_KEYS = {"ratio", "laws", "names", "expect"}
+SCALING_KEYS = {"ratio", "laws", "names", "expect", "cases"}
 AXIS_KEYS = {"key", "values", "label"}
 
 
@@ -84,9 +84,10 @@ def scene_quantities(scene: Scene) -> dict:
         out.update(rho_liquid=phases[liq]["rho0"], c_liquid=phases[liq]["c0"])
     if gas and liq:
         out["density_ratio"] = out["rho_gas"] / out["rho_liquid"]
-    if scene.kind == "gas_column_1d" and gas and liq:
+    height = {"gas_column_1d": "geometry.liquid", "falling_patch_2d": "geometry.patch_height"}
+    if scene.kind in height and gas and liq:
         out["impact_number"] = impact_number(out["rho_liquid"], scene.get("scene.gravity"),
-                                             scene.get("geometry.liquid"), out["p0"])
+                                             scene.get(height[scene.kind]), out["p0"])
     return out
 
 
@@ -308,9 +309,21 @@ def expand(doc: dict, path: Path | None = None) -> Campaign:
         for dname, table in expects.items():
             if not isinstance(table, dict):
                 raise InputError(f"scaling.expect.{dname}", "must be a table of quantity = printed value")
+        only = scaling.get("cases")
+        case_names = [c.get("name") for c in cases]
+        if only is not None:
+            if not isinstance(only, list) or not only or not all(isinstance(c, str) for c in only):
+                raise InputError("scaling.cases", "must be a non-empty list of case names, "
+                                                  "e.g. cases = [\"R1\"]")
+            for c in only:
+                if c not in case_names:
+                    raise InputError("scaling.cases", f"no [[case]] named {c!r}; cases: "
+                                                      f"{', '.join(map(str, case_names))}")
         derived = set()
         for law in laws:
             for k, run in base_runs:
+                if only is not None and run.base_case not in only:
+                    continue
                 pattern = names.get(law, "{name}_" + law)
                 suffix = run.name[len(run.base_case):]
                 dname = pattern.format(index=k + 1, name=run.base_case, law=law) + suffix

@@ -204,15 +204,43 @@ def _summary(result, path: Path, wall: float) -> str:
     return ", ".join(parts)
 
 
+_THREADS_HELP = ("Threads of the pair loops on this node (default: numba's, i.e. "
+                 "NUMBA_NUM_THREADS or every core).")
+
+
+def _set_threads(n: int | None) -> None:
+    """Set the numba thread count (capped at the pool size; None: leave it)."""
+    if n is None:
+        return
+    import numba
+    numba.set_num_threads(min(int(n), numba.config.NUMBA_NUM_THREADS))
+
+
+def _refuse_mpi_ranks() -> None:
+    """`mpiexec -n N sphimpact run` with N > 1 would run N copies of the same
+    run into one file: one run is not decomposed over ranks (yet)."""
+    from sphimpact.sweep import mpi_comm
+    comm = mpi_comm()
+    if comm is None:
+        return
+    if comm.Get_rank() != 0:
+        sys.exit(2)             # rank 0 says why, once
+    raise InputError("mpiexec", f"one run is not decomposed over MPI ranks ({comm.Get_size()} "
+                                "ranks); run it on one rank with --threads N, or spread a "
+                                "campaign over ranks with `mpiexec -n N sphimpact sweep`")
+
+
 @cli.command(context_settings=_CONTEXT)
 @click.argument("scene", required=False, metavar="[SCENE]")
 @click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help=_SET_HELP)
 @click.option("--output", "-o", "output", metavar="FILE", default=None,
               help="netCDF file to write (default: <scene name>.nc in the current directory).")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar and no summary line.")
+@click.option("--threads", "-t", type=click.IntRange(min=1), default=None, metavar="N",
+              help=_THREADS_HELP)
 @click.pass_context
 def run(ctx: click.Context, scene: str | None, overrides: tuple[str, ...], output: str | None,
-        quiet: bool) -> None:
+        quiet: bool, threads: int | None) -> None:
     """Run one scene and store the result as a netCDF file.
 
     SCENE is a built-in scene name (see `sphimpact scenes`; default
@@ -221,10 +249,12 @@ def run(ctx: click.Context, scene: str | None, overrides: tuple[str, ...], outpu
     """
     sc = load_scene(scene, list(overrides))
     path = check_output_path(Path(output) if output else Path.cwd() / f"{sc.name}.nc")
+    _refuse_mpi_ranks()
 
     # Only now the heavy imports (numba compiles the kernels here).
     from sphimpact.engine import simulate
     from sphimpact.store import write_run
+    _set_threads(threads)
 
     progress = _Progress(sc, enabled=not quiet)
     t0 = time.perf_counter()
@@ -332,7 +362,10 @@ def scenes(name: str | None, as_toml: bool, overrides: tuple[str, ...]) -> None:
 @click.option("--dry-run", is_flag=True, help="Print the expanded calculation matrix and stop.")
 @click.option("--force", is_flag=True, help="Recompute runs that are already complete.")
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar.")
-def sweep(campaign: str, out: str | None, dry_run: bool, force: bool, quiet: bool) -> None:
+@click.option("--threads", "-t", type=click.IntRange(min=1), default=None, metavar="N",
+              help=_THREADS_HELP + " Under mpiexec with several ranks the default is 1 per rank.")
+def sweep(campaign: str, out: str | None, dry_run: bool, force: bool, quiet: bool,
+          threads: int | None) -> None:
     """Run a campaign (calculation matrix) into a sweep directory.
 
     CAMPAIGN is a campaign TOML file (see campaigns/). Each run is stored once
@@ -361,6 +394,7 @@ def sweep(campaign: str, out: str | None, dry_run: bool, force: bool, quiet: boo
     comm = mpi_comm()
     if comm is None or comm.Get_rank() == 0:
         check_output_dir(out_dir)
+    _set_threads(threads if threads or comm is None or comm.Get_size() == 1 else 1)
     t0 = time.perf_counter()
     index = run_sweep(camp, out_dir, force=force, progress=not quiet, comm=comm)
     if comm is None or comm.Get_rank() == 0:

@@ -4,6 +4,9 @@ would miss them.
 
 Wall pressure: Shepard interpolation at the wall point,
     p_w = sum_j omega_j p_j W(x_w - x_j, h_j) / sum_j omega_j W(x_w - x_j, h_j).
+Interface probes: the lowest particle of a phase in the vertical column
+through a horizontal point (|x_a - point_a| < omega^(1/d) on each horizontal
+axis; in 1D the whole tube): its height and vertical velocity.
 Diagnostics: mass per phase, kinetic, potential (m g z) and barotropic
 internal energy (eos.eos_internal_energy), and the health checks that stop a
 run going unstable.
@@ -21,8 +24,10 @@ FAILURE_QUANTITY = {NON_FINITE: "non-finite state", NON_POSITIVE: "non-positive 
 
 
 @njit(cache=True)
-def record(y, phase, eos, rho, p, h, grav, probe_pts, lo, hi, col):
-    """Probe pressures, mass per phase and energies into ``col``; returns
+def record(y, phase, eos, rho, p, h, grav, probe_pts, iprobe, lo, hi, col):
+    """Probe pressures, interface probes (height, vertical velocity; iprobe
+    rows: horizontal point, then phase id), mass per phase and energies into
+    ``col``; returns
     (status, particle): 0 ok, 1 non-finite, 2 non-positive density/volume,
     3 particle outside the domain."""
     d = (y.shape[0] - 2) // 2
@@ -42,6 +47,28 @@ def record(y, phase, eos, rho, p, h, grav, probe_pts, lo, hi, col):
             den += w
         col[k] = num / den if den > 0.0 else np.nan
         k += 1
+    for pr in range(iprobe.shape[0]):
+        kph = int(iprobe[pr, d - 1])
+        best = -1
+        zbest = np.inf
+        for i in range(n):
+            if phase[i] != kph or y[d - 1, i] >= zbest:
+                continue
+            s = y[d, i] ** (1.0 / d)
+            inside = True
+            for a in range(d - 1):
+                if abs(y[a, i] - iprobe[pr, a]) >= s:
+                    inside = False
+            if inside:
+                best = i
+                zbest = y[d - 1, i]
+        if best >= 0:
+            col[k] = zbest
+            col[k + 1] = y[d + 2 + d - 1, best] / y[d + 1, best]
+        else:
+            col[k] = np.nan
+            col[k + 1] = np.nan
+        k += 2
     for ph in range(nphase):
         col[k + ph] = 0.0
     ke = 0.0

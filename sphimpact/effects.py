@@ -12,5 +12,5 @@ EFFECTS = {
     "interface": "gas-liquid interface: contact-moving Riemann flux between phases, no mass flux",
     "muscl": "second-order MUSCL reconstruction of p and u within a phase (gradient pass)",
     "renormalization": "first-order consistent gradients: correction matrices B_i in A_ij",
-    "shifting": "particle shifting in the transport velocity (not available yet)",
+    "shifting": "particle shifting in the transport velocity, none across the interface (shifting.py)",
 }

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import time
 
+import numba
 import numpy as np
 
 from . import __version__
@@ -25,8 +26,10 @@ from .muscl import LIMITERS
 from .neighbours import dim_tag, empty_neighbour_state
 from .result import RunResult
 from .rhs import (MODE_ADVANCE, MODE_RHS, N_SWITCHES, SW_GRAVITY, SW_INTERFACE, SW_MUSCL,
-                  SW_RENORM, SW_RIEMANN, SW_SAME_VARIANT, SW_WALLS, stepper_for, workspace)
+                  SW_RENORM, SW_RIEMANN, SW_SAME_VARIANT, SW_SHIFTING, SW_WALLS, stepper_for,
+                  workspace)
 from .setups import build
+from .shifting import DEFAULT_COEFFICIENT as DEFAULT_SHIFTING
 
 
 class Engine:
@@ -40,9 +43,6 @@ class Engine:
         if len(np.unique(setup.phase)) > 1 and "interface" not in self.effects:
             raise InputError("effects.disable",
                              "'interface' cannot be disabled in a scene with two phases")
-        if "shifting" in self.effects:
-            raise InputError("numerics.shifting",
-                             "particle shifting is not available yet; set it to false")
         if "walls" in self.effects and setup.walls.shape[0] == 0:
             self.effects.remove("walls")
         self.d = setup.dim
@@ -65,6 +65,8 @@ class Engine:
         sw[SW_SAME_VARIANT] = same_phase_variant(muscl, LIMITERS[num["limiter"]], riemann,
                                                  "gravity" in self.effects)
         sw[SW_RIEMANN] = riemann
+        sw[SW_SHIFTING] = "shifting" in self.effects
+        self.shift = float(num.get("shifting_coefficient", DEFAULT_SHIFTING))
         self.switches = sw
         walls = setup.walls if sw[SW_WALLS] else np.zeros((0, 3, self.d))
         self.walls = np.ascontiguousarray(walls, dtype=float)
@@ -76,13 +78,19 @@ class Engine:
         self.h = np.empty(n)
         self.probe_pts = np.array([pr.point for pr in setup.probes], dtype=float).reshape(
             len(setup.probes), d)
+        ip = setup.interface_probes
+        self.iprobe = np.zeros((len(ip), d))
+        for r, (_, pt, k) in enumerate(ip):
+            self.iprobe[r, :d - 1] = pt
+            self.iprobe[r, d - 1] = k
         self.kernel = stepper_for(sw)          # compiled on first use (or loaded from cache)
         self.nl = empty_neighbour_state(d, n)  # Verlet list, kept between calls
         self.dtag = dim_tag(d)                 # compiles the stepper for this dimension
-        # diagnostics rows: t, dt, probes, mass per phase, kinetic/potential/internal energy
-        self.n_col = n_col = 2 + len(setup.probes) + setup.eos.shape[0] + 3
+        # diagnostics rows: t, dt, probes, interface probes (height, velocity), mass
+        # per phase, kinetic/potential/internal energy, filling ratio
+        self.n_col = n_col = 2 + len(setup.probes) + 2 * len(ip) + setup.eos.shape[0] + 4
         self.ws = workspace(d, n, len(self.table.b), n_col, bool(sw[SW_RENORM]),
-                            bool(sw[SW_MUSCL]))
+                            bool(sw[SW_MUSCL]), shifting=bool(sw[SW_SHIFTING]))
         self.n_pairs = 0
         self._nobuf = np.zeros((n_col, 1))
         self._nody = np.zeros((2 * d + 2, 0))
@@ -95,18 +103,29 @@ class Engine:
         su = self.setup
         out = self.kernel(mode, y, t, t_end, t_stop, dt_min, self.cfl, self.grav, self.rk_a,
                           self.rk_b, su.phase, su.eos, self.walls, self.gvec, self.eta,
-                          self.probe_pts, su.domain_lo, su.domain_hi, buf, nstep, self.nl,
-                          self.ws, dy, self.dtag)
+                          self.probe_pts, self.iprobe, su.domain_lo, su.domain_hi, self.shift,
+                          numba.get_num_threads(), buf, nstep, self.nl, self.ws, dy, self.dtag)
         self.nl = out[5]
         self.n_pairs = int(out[4])
         return out[:5]
 
     def rhs(self, y):
-        """dY/dt for the packed state y (also sets self.n_pairs)."""
+        """dY/dt for the packed state y (also sets self.n_pairs and the
+        filling ratio of y, ``self.filling_min``)."""
         y = np.ascontiguousarray(y, dtype=float)
         dy = np.empty_like(y)
         self._call(MODE_RHS, y, 0.0, 0.0, 0.0, 0.0, self._nobuf, 0, dy)
         return dy
+
+    @property
+    def transport_velocity(self):
+        """v0 of the last evaluated state (u + du with shifting, else u)."""
+        return self.ws[13] if self.switches[SW_SHIFTING] else self.u
+
+    @property
+    def filling_min(self):
+        """min_i of the kernel sum at the last evaluated state (shifting.py)."""
+        return float(self.ws[12][0])
 
     @property
     def n_builds(self):
@@ -121,7 +140,7 @@ class Engine:
         self.primitives(y)
         su = self.setup
         return record(y, su.phase, su.eos, self.rho, self.p, self.h, self.grav,
-                      self.probe_pts, su.domain_lo, su.domain_hi, col)
+                      self.probe_pts, self.iprobe, su.domain_lo, su.domain_hi, col)
 
     def advance(self, y, t, t_end, t_stop, dt_min, buf, nstep):
         """RK steps until t_stop (see rhs.stepper); returns (t, nstep, status,
@@ -166,9 +185,10 @@ def simulate(scene, progress=None) -> RunResult:
     dt0 = engine.dt(y)
     buf = np.empty((ncol, 2))
     buf[:2, 0] = 0.0
-    col = np.empty(ncol - 2)
+    col = np.empty(ncol - 3)
     engine.record(y, col)
-    buf[2:, 0] = col
+    buf[2:-1, 0] = col
+    buf[-1, 0] = np.nan
     engine.advance(y.copy(), 0.0, t_end, 0.0, 0.0, buf.copy(), 0)  # compiles, no step
     compile_time = time.perf_counter() - t_c
 
@@ -205,16 +225,27 @@ def simulate(scene, progress=None) -> RunResult:
         snap_t.append(t)
 
     buf = buf[:, :nstep + 1]
+    if not status:
+        engine.rhs(y)           # the filling ratio of the final state
+        buf[-1, nstep] = engine.filling_min
+    nip = len(setup.interface_probes)
+    i_ip = 2 + nprobe
+    i_m = i_ip + 2 * nip
     num = scene.data["numerics"]
     result = RunResult(
         scene_toml=scene.to_toml(), scene=scene.data, dim=engine.d, effects=engine.effects,
         phase_names=setup.phase_names, probe_names=[pr.name for pr in setup.probes],
         probe_method=PROBE_METHOD, time=buf[0].copy(), dt=buf[1].copy(),
         probe_pressure=buf[2:2 + nprobe].copy(),
-        phase_mass=buf[2 + nprobe:2 + nprobe + nphase].copy(),
-        kinetic_energy=buf[2 + nprobe + nphase].copy(),
-        potential_energy=buf[3 + nprobe + nphase].copy(),
-        internal_energy=buf[4 + nprobe + nphase].copy(),
+        phase_mass=buf[i_m:i_m + nphase].copy(),
+        kinetic_energy=buf[i_m + nphase].copy(),
+        potential_energy=buf[i_m + nphase + 1].copy(),
+        internal_energy=buf[i_m + nphase + 2].copy(),
+        filling_min=buf[-1].copy(),
+        interface_names=[name for name, _, _ in setup.interface_probes],
+        interface_phase=[setup.phase_names[k] for _, _, k in setup.interface_probes],
+        interface_height=buf[i_ip:i_m:2].copy(),
+        interface_velocity=buf[i_ip + 1:i_m:2].copy(),
         snapshot_time=np.array(snap_t),
         snapshots={k: np.stack([s[k] for s in snaps]) for k in snaps[0]},
         p0=setup.p0, impact_number=setup.impact_number,

@@ -262,6 +262,38 @@ wall_ac = contact_loop(ACOUSTIC, False, True)
 wall_ac_g = contact_loop(ACOUSTIC, True, True)
 
 
+@njit(cache=True)
+def same_phase(variant, k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos,
+               grad, gvec, dm, domega, dq, dtag):
+    """The same-phase loop of a variant (same_phase_variant): one branch per
+    call, none per pair. Every variant is compiled into it once per dimension
+    (and cached), so that the stage and threads.py call a single function."""
+    if variant == 0:
+        same_fo_ac(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos,
+                   grad, gvec, dm, domega, dq, dtag)
+    elif variant == 1:
+        same_fo_ex(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos,
+                   grad, gvec, dm, domega, dq, dtag)
+    elif variant == 2:
+        same_fo_ac_g(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos,
+                     grad, gvec, dm, domega, dq, dtag)
+    elif variant == 3:
+        same_fo_ex_g(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos,
+                     grad, gvec, dm, domega, dq, dtag)
+    elif variant == 4:
+        same_mm_ac(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos,
+                   grad, gvec, dm, domega, dq, dtag)
+    elif variant == 5:
+        same_mm_ex(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos,
+                   grad, gvec, dm, domega, dq, dtag)
+    elif variant == 6:
+        same_vl_ac(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos,
+                   grad, gvec, dm, domega, dq, dtag)
+    else:
+        same_vl_ex(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos,
+                   grad, gvec, dm, domega, dq, dtag)
+
+
 def same_phase_variant(muscl: bool, limiter: int, riemann: int, gravity: bool) -> int:
     """Index of the same-phase loop for an option set: 0-3 first order
     (2 * gravity + riemann), 4-7 MUSCL (4 + 2 * limiter + riemann)."""

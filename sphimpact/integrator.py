@@ -23,10 +23,20 @@ class ButcherTable:
     a: tuple            # lower-triangular stage coefficients
     b: tuple            # weights
     c: tuple            # nodes
-    cfl_max: float      # largest CFL accepted as input: just under the measured
+    cfl_max: float      # largest CFL accepted as input in 1D: just under the measured
                         # stability limit with MUSCL (reports/stability/cfl_limits.md:
-                        # rk4 1.87, ssprk3 1.68; first order 1.62 / 1.40)
+                        # rk4 1.87, ssprk3 1.68; first order 1.62 / 1.40; 2D two-phase
+                        # cfl_limits_2d.md: rk4 0.92 / 0.77, ssprk3 0.83 / 0.71)
     cfl_default: float
+    cfl_max_fo: float   # the same without MUSCL (first order)
+    cfl_max_2d: float   # 2D, two phases (reports/stability/cfl_limits_2d.md: the gas-liquid
+    cfl_max_2d_fo: float  # interface halves the 1D limit), with MUSCL / first order
+
+    def cfl_limit(self, dim: int, muscl: bool = True) -> float:
+        """Largest CFL accepted for a scene of dimension ``dim``."""
+        if dim == 1:
+            return self.cfl_max if muscl else self.cfl_max_fo
+        return self.cfl_max_2d if muscl else self.cfl_max_2d_fo
 
 
 # Classical fourth-order Runge-Kutta.
@@ -37,6 +47,9 @@ RK4 = ButcherTable(
     c=(0.0, 0.5, 0.5, 1.0),
     cfl_max=1.85,
     cfl_default=1.0,
+    cfl_max_fo=1.6,
+    cfl_max_2d=0.9,
+    cfl_max_2d_fo=0.75,
 )
 
 # Shu-Osher SSP-RK3 written as a Butcher table:
@@ -48,6 +61,9 @@ SSPRK3 = ButcherTable(
     c=(0.0, 1.0, 0.5),
     cfl_max=1.65,
     cfl_default=0.8,
+    cfl_max_fo=1.38,
+    cfl_max_2d=0.82,
+    cfl_max_2d_fo=0.7,
 )
 
 INTEGRATORS = {t.name: t for t in (RK4, SSPRK3)}

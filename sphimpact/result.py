@@ -39,3 +39,10 @@ class RunResult:
     status: str = "complete"        # "complete" or "failed"
     failure: str = ""               # diagnostic when status == "failed"
     extra_attrs: dict = field(default_factory=dict)
+    # min over particles of the kernel sum (shifting.py), sampled at each step
+    filling_min: np.ndarray | None = None         # (n_time,) 1
+    # interface probes (diagnostics.record): lowest particle of a phase on a vertical line
+    interface_names: list = field(default_factory=list)
+    interface_phase: list = field(default_factory=list)   # phase name per probe
+    interface_height: np.ndarray | None = None    # (n_interface, n_time) m
+    interface_velocity: np.ndarray | None = None  # (n_interface, n_time) m/s, vertical

@@ -9,6 +9,8 @@ active effects, and the compiled stepper that runs it.
        [renormalization] correction matrices B_i and A_ij
     4. pair loops: same phase; [interface] two phases; [walls] wall ghosts
     5. [gravity] body force m g
+    [shifting] transport velocity v0 = u + du (shifting.py) after step 2;
+    at the first stage of each step the kernel-sum filling ratio (shifting.py)
 
 Effects on demand: ``stepper(effects)`` builds the stepper of one effect set.
 The effects are frozen constants of its code, so a branch on an absent effect
@@ -29,7 +31,7 @@ can be evaluated without compiling a stepper for it (tests).
 from functools import lru_cache
 
 import numpy as np
-from numba import njit
+from numba import get_num_threads, njit
 
 from . import fluxes as F
 from .fluxes import ACOUSTIC
@@ -41,14 +43,18 @@ from .muscl import apply_correction, same_phase_sums_fluid, same_phase_sums_wall
 from .neighbours import (G_C, G_H, G_OMEGA, G_P, G_RHO, G_U, G_V0, G_X, VERLET_SKIN,
                          build_neighbour_state, dim_tag, empty_neighbour_state,
                          fluid_pair_geometry, verlet_check, wall_pair_geometry)
+from .shifting import kernel_sums, shifting_velocity
+from .threads import (reduce_particles, reduce_rows, same_phase_threaded, sums_threaded,
+                      thread_buffers, thread_count, zero_buffers)
 from .renormalisation import (invert_moments, moments_fluid, moments_wall,
                               pair_vectors_fluid, pair_vectors_plain_range,
                               pair_vectors_wall)
 from .walls import ghost_list, ghost_positions, update_ghosts
 
 # Layout of the effect switches (int64 array ``sw``).
-SW_WALLS, SW_RENORM, SW_MUSCL, SW_INTERFACE, SW_GRAVITY, SW_SAME_VARIANT, SW_RIEMANN = range(7)
-N_SWITCHES = 7
+(SW_WALLS, SW_RENORM, SW_MUSCL, SW_INTERFACE, SW_GRAVITY, SW_SAME_VARIANT, SW_RIEMANN,
+ SW_SHIFTING) = range(8)
+N_SWITCHES = 8
 
 MODE_ADVANCE, MODE_RHS = 0, 1
 
@@ -80,22 +86,28 @@ def _start_derivative(v0, dy):
             dy[r, i] = v0[r, i] if r < d else 0.0
 
 
-def workspace(d, n, n_stages, n_col, renorm, muscl, prim=None):
+def workspace(d, n, n_stages, n_col, renorm, muscl, prim=None, shifting=False):
     """Work arrays of the stepper: primitives (rho, u, p, c, h), the
     correction matrices (renormalisation, MUSCL) and gradients (MUSCL), the RK
-    stage derivatives and state, the diagnostics column. Arrays of absent
-    effects are empty."""
+    stage derivatives and state, the diagnostics column (n_col - 3 values:
+    buf rows 2 .. n_col - 2; the last row is the filling ratio), the kernel
+    sums and their minimum, and the shifting work arrays (transport velocity,
+    concentration gradient, interface flag), the per-thread outputs of the
+    threaded pair loops (threads.py). Arrays of absent effects are empty."""
     if prim is None:
         prim = (np.empty(n), np.empty((d, n)), np.empty(n), np.empty(n), np.empty(n))
     nb = n if renorm else 0
     nm = n if muscl else 0
+    ns = n if shifting else 0
     return prim + (np.empty((nb, d, d)), np.empty((nm, d, d)), np.empty((nm, 1 + d, d)),
                    np.empty((n_stages, 2 * d + 2, n)), np.empty((2 * d + 2, n)),
-                   np.empty(max(n_col - 2, 0)))
+                   np.empty(max(n_col - 3, 0)), np.empty(n), np.full(1, np.nan),
+                   np.zeros((d, ns)), np.empty((d, ns)), np.empty(ns, np.int8)) + \
+        thread_buffers(d, n, muscl)
 
 
 @lru_cache(maxsize=None)
-def stepper(walls, renorm, muscl, interface, gravity, same_variant, riemann):
+def stepper(walls, renorm, muscl, interface, gravity, same_variant, riemann, shifting=0):
     """The compiled stepper of one effect set (ints, as in the switch array)."""
     WALLS = int(walls)
     RENORM = int(renorm)
@@ -104,20 +116,26 @@ def stepper(walls, renorm, muscl, interface, gravity, same_variant, riemann):
     GRAVITY = int(gravity)
     SAME = int(same_variant)
     RIEMANN = int(riemann)
+    SHIFTING = int(shifting)
 
     @njit(cache=True)
     def kernel(mode, y, t, t_end, t_stop, dt_min, cfl, grav, rk_a, rk_b, phase, eos, wtab,
-               gvec, eta, probe_pts, lo, hi, buf, nstep, nl, ws, dy, dtag):
+               gvec, eta, probe_pts, iprobe, lo, hi, shift, nthr, buf, nstep, nl, ws, dy, dtag):
         """MODE_ADVANCE: RK steps from t until t >= t_stop (the last step cut
         to land on t_end) or buf is full; after each step the probes and
         diagnostics go into column nstep of buf (rows: t, dt, record()).
         MODE_RHS: dy = L(y) (t, buf, ... unused). dtag: an array of ndim d
         (neighbours.dim_tag), so that the kernel and its pair loops are
-        compiled for one dimension.
+        compiled for one dimension. shift: the shifting coefficient; nthr: the
+        threads of the threaded pair loops (numba.get_num_threads()).
+        The filling ratio of the state at the start of each step goes into the
+        last row of buf (column nstep before the step); in MODE_RHS into ws.
 
         Returns (t, nstep, status, bad_particle, n_pairs, nl)."""
         d = dtag.ndim
-        rho, u, p, c, h, ball, bsame, grad, ks, ystage, col = ws
+        (rho, u, p, c, h, ball, bsame, grad, ks, ystage, col, fill, fillmin, v0s, sgrad,
+         sflag, tbuf, tbm, tbg) = ws
+        nphase = eos.shape[0]
         k0 = np.int64(0)   # (a literal 0 would compile a second version of each callee)
         npairs = 0
         status = 0
@@ -130,7 +148,10 @@ def stepper(walls, renorm, muscl, interface, gravity, same_variant, riemann):
             if mode == MODE_ADVANCE:
                 if not (t < t_stop and t < t_end * (1.0 - 1e-12) and nstep + 1 < cap):
                     break
-                dt = time_step(h, c, u, u, cfl, grav)
+                if SHIFTING:
+                    dt = time_step(h, c, u, v0s, cfl, grav)
+                else:
+                    dt = time_step(h, c, u, u, cfl, grav)
                 if dt < dt_min:
                     status = DT_COLLAPSE
                     break
@@ -152,7 +173,7 @@ def stepper(walls, renorm, muscl, interface, gravity, same_variant, riemann):
                 x = ys[:d]
                 omega = ys[d]
                 m = ys[d + 1]
-                v0 = u  # Lagrangian transport velocity (shifting would add delta u here)
+                v0 = u  # Lagrangian transport velocity ([shifting] adds du below)
                 valid, hmin, hmax = verlet_check(x, h, nl)
                 if not valid:
                     # ghosts of every particle that can come within 2 h_max of
@@ -190,10 +211,34 @@ def stepper(walls, renorm, muscl, interface, gravity, same_variant, riemann):
                                              pi, pj, rr, ee, ff, k_ws, dtag)
                 k_m = fluid_pair_geometry(cij, cb[3], cb[4], x, h, pi, pj, rr, ee, ff, k_w, dtag)
                 npairs = k_m
+                if s == 0:
+                    fillmin[0] = kernel_sums(k_s, k_w, k_m, pi, pj, rr, h, omega, gs[G_H],
+                                             gs[G_OMEGA], fill, dtag)
+                    if mode == MODE_ADVANCE:
+                        buf[buf.shape[0] - 1, nstep] = fillmin[0]
+                if SHIFTING:
+                    shifting_velocity(k_s, k_ws, k_w, k_m, pi, pj, rr, ee, ff, h, omega,
+                                      gs[G_H], gs[G_OMEGA], u, phase, nphase, shift, sgrad,
+                                      sflag, v0s, dtag)
+                    v0 = v0s
+                    if WALLS:   # the ghosts' transport velocity mirrors the shifted one
+                        update_ghosts(x, v0, u, omega, rho, p, c, h, phase, eos, wtab, gvec,
+                                      gsrc, gw, SUPPORT * hmax, gs, gv, gact)
                 if MUSCL:
                     bsame.fill(0.0)
                     grad.fill(0.0)
-                    same_phase_sums_fluid(k0, k_s, pi, pj, rr, ee, ff, omega, p, u, bsame, grad, dtag)
+                    # threaded over chunks of the same-phase pairs (threads.py)
+                    ntm = thread_count(k0, k_s, tbm.shape[0], nthr)
+                    if ntm == 1:
+                        same_phase_sums_fluid(k0, k_s, pi, pj, rr, ee, ff, omega, p, u, bsame,
+                                              grad, dtag)
+                    else:
+                        zero_buffers(tbm, ntm)
+                        zero_buffers(tbg, ntm)
+                        sums_threaded(ntm, tbm, tbg, k0, k_s, pi, pj, rr, ee, ff, omega, p, u,
+                                      dtag)
+                        reduce_particles(tbm, ntm, bsame)
+                        reduce_particles(tbg, ntm, grad)
                     if WALLS:
                         same_phase_sums_wall(k_s, k_ws, pi, pj, rr, ee, ff, p, u, gs[G_OMEGA],
                                              gs[G_P], gv[G_U], bsame, grad, dtag)
@@ -222,30 +267,17 @@ def stepper(walls, renorm, muscl, interface, gravity, same_variant, riemann):
                 domega = out[d]
                 dm = out[d + 1]
                 dq = out[d + 2:]
-                if SAME == 0:
-                    F.same_fo_ac(k0, k_s, pi, pj, rr, ee, av, omega, rho, u, p, c, v0, phase,
-                                 eos, grad, gvec, dm, domega, dq, dtag)
-                elif SAME == 1:
-                    F.same_fo_ex(k0, k_s, pi, pj, rr, ee, av, omega, rho, u, p, c, v0, phase,
-                                 eos, grad, gvec, dm, domega, dq, dtag)
-                elif SAME == 2:
-                    F.same_fo_ac_g(k0, k_s, pi, pj, rr, ee, av, omega, rho, u, p, c, v0, phase,
-                                   eos, grad, gvec, dm, domega, dq, dtag)
-                elif SAME == 3:
-                    F.same_fo_ex_g(k0, k_s, pi, pj, rr, ee, av, omega, rho, u, p, c, v0, phase,
-                                   eos, grad, gvec, dm, domega, dq, dtag)
-                elif SAME == 4:
-                    F.same_mm_ac(k0, k_s, pi, pj, rr, ee, av, omega, rho, u, p, c, v0, phase,
-                                 eos, grad, gvec, dm, domega, dq, dtag)
-                elif SAME == 5:
-                    F.same_mm_ex(k0, k_s, pi, pj, rr, ee, av, omega, rho, u, p, c, v0, phase,
-                                 eos, grad, gvec, dm, domega, dq, dtag)
-                elif SAME == 6:
-                    F.same_vl_ac(k0, k_s, pi, pj, rr, ee, av, omega, rho, u, p, c, v0, phase,
-                                 eos, grad, gvec, dm, domega, dq, dtag)
+                # the same-phase loop of this effect set (fluxes.same_phase), on one
+                # thread or on nts threads over chunks of the pairs (threads.py)
+                nts = thread_count(k0, k_s, tbuf.shape[0], nthr)
+                if nts == 1:
+                    F.same_phase(SAME, k0, k_s, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
+                                 phase, eos, grad, gvec, dm, domega, dq, dtag)
                 else:
-                    F.same_vl_ex(k0, k_s, pi, pj, rr, ee, av, omega, rho, u, p, c, v0, phase,
-                                 eos, grad, gvec, dm, domega, dq, dtag)
+                    zero_buffers(tbuf, nts)
+                    same_phase_threaded(SAME, nts, tbuf, k0, k_s, pi, pj, rr, ee, av, omega,
+                                        rho, u, p, c, v0, phase, eos, grad, gvec, dtag)
+                    reduce_rows(tbuf, nts, d, out)
                 if INTERFACE:
                     if GRAVITY and RIEMANN == ACOUSTIC:
                         F.iface_ac_g(k_w, k_m, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
@@ -281,11 +313,12 @@ def stepper(walls, renorm, muscl, interface, gravity, same_variant, riemann):
             t += dt
             nstep += 1
             primitives(y, phase, eos, eta, rho, u, p, c, h)
-            status, bad = record(y, phase, eos, rho, p, h, grav, probe_pts, lo, hi, col)
+            status, bad = record(y, phase, eos, rho, p, h, grav, probe_pts, iprobe, lo, hi, col)
             buf[0, nstep] = t
             buf[1, nstep] = dt
             for r in range(col.shape[0]):
                 buf[2 + r, nstep] = col[r]
+            buf[buf.shape[0] - 1, nstep] = np.nan   # filled at the next step's first stage
             if status != 0:
                 break
         return t, nstep, status, bad, npairs, nl
@@ -296,19 +329,22 @@ def stepper(walls, renorm, muscl, interface, gravity, same_variant, riemann):
 def stepper_for(sw):
     """The stepper of a switch array."""
     return stepper(*(int(sw[k]) for k in (SW_WALLS, SW_RENORM, SW_MUSCL, SW_INTERFACE,
-                                          SW_GRAVITY, SW_SAME_VARIANT, SW_RIEMANN)))
+                                          SW_GRAVITY, SW_SAME_VARIANT, SW_RIEMANN,
+                                          SW_SHIFTING)))
 
 
-def rhs(y, phase, eos, walls, gvec, eta, sw, rho, u, p, c, h, dy):
+def rhs(y, phase, eos, walls, gvec, eta, sw, rho, u, p, c, h, dy, shift=2.0):
     """Fill dy = dY/dt for the packed state y (and rho, u, p, c, h with the
     primitives); returns the number of interacting pairs. Runs the stage code of
     the stepper as Python around its compiled pieces (fresh neighbour search)."""
     d = (y.shape[0] - 2) // 2
     n = y.shape[1]
     kernel = stepper_for(sw).py_func
-    ws = workspace(d, n, 0, 2, bool(sw[SW_RENORM]), bool(sw[SW_MUSCL]), (rho, u, p, c, h))
+    ws = workspace(d, n, 0, 3, bool(sw[SW_RENORM]), bool(sw[SW_MUSCL]), (rho, u, p, c, h),
+                   bool(sw[SW_SHIFTING]))
     nl = empty_neighbour_state(d, n)
     out = kernel(MODE_RHS, y, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, np.zeros((1, 1)), np.zeros(1),
-                 phase, eos, walls, gvec, eta, np.zeros((0, d)), np.zeros(d), np.zeros(d),
-                 np.zeros((2, 1)), 0, nl, ws, dy, dim_tag(d))
+                 phase, eos, walls, gvec, eta, np.zeros((0, d)), np.zeros((0, d)), np.zeros(d),
+                 np.zeros(d), shift, get_num_threads(), np.zeros((3, 1)), 0, nl, ws, dy,
+                 dim_tag(d))
     return int(out[4])

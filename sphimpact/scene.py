@@ -67,7 +67,10 @@ def integrators() -> dict:
 
 
 #: Spatial dimension of each scene kind.
-_DIMS = {"gas_column_1d": 1, "shock_tube_1d": 1}
+_DIMS = {"gas_column_1d": 1, "shock_tube_1d": 1, "falling_patch_2d": 2}
+
+#: Kinds whose phases must be exactly ("gas", "liquid"), and that have walls.
+_TWO_PHASE_KINDS = ("gas_column_1d", "falling_patch_2d")
 
 #: Keys of a ``[phases.<name>]`` table, in canonical order, and which are required.
 _PHASE_KEYS = ("eos", "rho0", "c0", "gamma", "p_ref")
@@ -284,6 +287,12 @@ _SPECS: dict[str, _Spec] = {
     "geometry.length": _LENGTH,
     "geometry.interface": _Num("m"),  # 0 < interface < length, checked afterwards
     "geometry.walls": _Bool(),
+    "geometry.tank_width": _LENGTH,
+    "geometry.tank_height": _LENGTH,
+    "geometry.patch_width": _LENGTH,
+    "geometry.patch_height": _LENGTH,
+    "geometry.drop_height": _LENGTH,
+    "geometry.symmetry": _Bool(),
     "numerics.dx": _LENGTH,
     "numerics.t_end": _positive("time", "s"),
     "numerics.cfl": _Num(""),  # range depends on the integrator, checked afterwards
@@ -293,6 +302,9 @@ _SPECS: dict[str, _Spec] = {
     "numerics.limiter": _Choice("limiter", LIMITER_NAMES),
     "numerics.renormalization": _Bool(),
     "numerics.shifting": _Bool(),
+    "numerics.shifting_coefficient": _Num("", lambda v: 0 < v <= 10,
+                                          "must be in (0, 10] (shifting velocity "
+                                          "= coefficient * h * phase speed * grad C)"),
     "numerics.eta": _Num("", lambda v: 1.0 <= v <= 3.0,
                          "must be in [1.0, 3.0] (smoothing length h = eta * dx)"),
     "output.snapshot_every": _positive("interval of simulated time", "s"),
@@ -483,7 +495,7 @@ class Scene:
                 if p not in out:
                     out.append(p)
             return out
-        if self.kind == "gas_column_1d":
+        if self.kind in _TWO_PHASE_KINDS:
             return list(_GAS_COLUMN_PHASES)
         return list(self.data.get("phases", {}))
 
@@ -522,7 +534,7 @@ class Scene:
         eff = []
         if d["scene"]["gravity"] > 0:
             eff.append("gravity")
-        if self.kind == "gas_column_1d" or d.get("geometry", {}).get("walls", False):
+        if self.kind in _TWO_PHASE_KINDS or d.get("geometry", {}).get("walls", False):
             eff.append("walls")
         if len(self.phases) >= 2:
             eff.append("interface")
@@ -827,8 +839,8 @@ def _validate_phases(kind: str, phases: Any) -> dict:
             raise _err(field, "phase names must start with a letter and use only letters, digits and _")
         if not isinstance(tab, dict):
             raise _err(field, f"must be a table ([{field}]) with rho0, c0 and gamma, {_got(tab)}")
-        if kind == "gas_column_1d" and name not in _GAS_COLUMN_PHASES:
-            raise _err(field, "unknown phase for gas_column_1d, which uses exactly the phases "
+        if kind in _TWO_PHASE_KINDS and name not in _GAS_COLUMN_PHASES:
+            raise _err(field, f"unknown phase for {kind}, which uses exactly the phases "
                               f"'gas' and 'liquid'; remove or rename [{field}]"
                               f"{_suggest(name, _GAS_COLUMN_PHASES)}")
         for k in tab:
@@ -847,14 +859,45 @@ def _validate_phases(kind: str, phases: Any) -> dict:
             raise _err(f"{field}.p_ref", f'only allowed for eos = "tait" (this phase is '
                                          f'"{res["eos"]}"); remove p_ref or set eos = "tait"')
         out[name] = res
-    if kind == "gas_column_1d":
+    if kind in _TWO_PHASE_KINDS:
         for name in _GAS_COLUMN_PHASES:
             if name not in out:
-                raise _err(f"phases.{name}", f"missing; gas_column_1d needs the phases 'gas' and "
+                raise _err(f"phases.{name}", f"missing; {kind} needs the phases 'gas' and "
                                              f"'liquid': add [phases.{name}] with rho0, c0 and gamma")
     if not out:
         raise _err("phases", "no phases defined; add tables such as [phases.water] with rho0, c0 and gamma")
     return out
+
+
+def _falling_patch_checks(geo: dict, num: dict, sc: dict) -> list:
+    """The patch must fit in the tank with gas all round it; dx must divide
+    every length (particles sit on one lattice); returns the segments that
+    bound dx."""
+    W, H = geo["tank_width"], geo["tank_height"]
+    w, hp, z0 = geo["patch_width"], geo["patch_height"], geo["drop_height"]
+    if w >= W:
+        raise _err("geometry.patch_width", f"must be smaller than geometry.tank_width = {W!r} m "
+                                           f"(got {w!r}): gas must surround the patch")
+    if z0 + hp >= H:
+        raise _err("geometry.drop_height", f"patch top (drop_height + patch_height = "
+                                           f"{z0 + hp:.6g} m) must lie below geometry.tank_height "
+                                           f"= {H!r} m")
+    if sc["init"] != "uniform":
+        raise _err("scene.init", 'falling_patch_2d starts at rest at uniform p0 (the patch is in '
+                                 'free fall); set init = "uniform"')
+    dx = num["dx"]
+    half = 0.5 if geo["symmetry"] else 1.0
+    lengths = {"geometry.tank_width": W * half, "geometry.tank_height": H,
+               "geometry.patch_width": w * half, "geometry.patch_height": hp,
+               "geometry.drop_height": z0, "geometry.tank_width - geometry.patch_width":
+               (W - w) * half, "geometry.tank_height - drop_height - patch_height": H - z0 - hp}
+    for name, length in lengths.items():
+        n = round(length / dx)
+        if abs(n * dx - length) > 1e-9 * length:
+            what = f"half of {name}" if half < 1 and "width" in name else name
+            raise _err("numerics.dx", f"must divide every length of the tank and the patch "
+                                      f"({what} = {length:.6g} m is not a multiple of {dx!r} m)")
+    return [(k, v) for k, v in lengths.items() if k != "geometry.tank_width"]
 
 
 def _cross_checks(kind: str, d: dict) -> None:
@@ -876,6 +919,8 @@ def _cross_checks(kind: str, d: dict) -> None:
         segments = [("geometry.interface", x0), ("geometry.length - geometry.interface", length - x0)]
     elif kind == "gas_column_1d":
         segments = [(f"geometry.{k}", geo[k]) for k in _GAS_COLUMN_SEGMENTS]
+    elif kind == "falling_patch_2d":
+        segments = _falling_patch_checks(geo, num, d["scene"])
     else:  # pragma: no cover - a future kind without a rule
         segments = [(f"geometry.{k}", v) for k, v in geo.items()
                     if isinstance(v, float) and not isinstance(v, bool)]
@@ -891,6 +936,13 @@ def _cross_checks(kind: str, d: dict) -> None:
     _SPECS["numerics.integrator"].check("numerics.integrator", num["integrator"])
     table = integrators()[num["integrator"]]
     cfl = num["cfl"]
-    if not (0 < cfl <= table.cfl_max):
-        raise _err("numerics.cfl", f"must be in (0, {table.cfl_max!r}] for integrator "
-                                   f"'{table.name}' (got {cfl!r}); the default is {table.cfl_default!r}")
+    dim = _DIMS.get(kind, 1)
+    muscl = bool(num.get("muscl", True))
+    cmax = table.cfl_limit(dim, muscl)
+    if not (0 < cfl <= cmax):
+        where = (" in 1D" if dim == 1 else f" in {dim}D") + (
+            "" if muscl else " without MUSCL") + " (measured stability limit)"
+        default = table.cfl_default if dim == 1 else _raw_builtin(kind)[0]["numerics"]["cfl"]
+        raise _err("numerics.cfl", f"must be in (0, {cmax!r}] for integrator "
+                                   f"'{table.name}'{where} (got {cfl!r}); the default is "
+                                   f"{default!r}")

@@ -35,6 +35,9 @@ class Setup:
     p0: float
     impact_number: float
     extra: dict = field(default_factory=dict)
+    # interface probes: the lowest particle of a phase in the vertical column
+    # through a point (diagnostics.record): name, horizontal point, phase id
+    interface_probes: list = field(default_factory=list)
 
     @property
     def dim(self) -> int:
@@ -188,7 +191,54 @@ def shock_tube_1d(scene) -> Setup:
                  p0, float("nan"))
 
 
-BUILDERS = {"gas_column_1d": gas_column_1d, "shock_tube_1d": shock_tube_1d}
+def _lattice(lo, hi, dx):
+    """Cell centres of a rectangle [lo, hi] (2 components) on a dx lattice."""
+    nx = int(round((hi[0] - lo[0]) / dx))
+    ny = int(round((hi[1] - lo[1]) / dx))
+    gx = lo[0] + (np.arange(nx) + 0.5) * dx
+    gy = lo[1] + (np.arange(ny) + 0.5) * dx
+    X, Y = np.meshgrid(gx, gy, indexing="ij")
+    return np.vstack((X.ravel(), Y.ravel()))
+
+
+def falling_patch_2d(scene) -> Setup:
+    """Closed tank full of gas with a liquid rectangle above the floor
+    (PHYSICS.md §5, Table 2). x horizontal, centre line x = 0; y up.
+    symmetry: the half tank x >= 0, with a symmetry plane (slip wall) at x = 0."""
+    g = scene.data["geometry"]
+    dx = scene.data["numerics"]["dx"]
+    grav = scene.data["scene"]["gravity"]
+    phases = resolved_phases(scene)
+    table = phase_table(phases)
+    ig, il = scene.phases.index("gas"), scene.phases.index("liquid")
+    W, H = g["tank_width"], g["tank_height"]
+    w, hp, z0 = g["patch_width"], g["patch_height"], g["drop_height"]
+    x_lo = 0.0 if g["symmetry"] else -0.5 * W
+    x = _lattice((x_lo, 0.0), (0.5 * W, H), dx)
+    inside = (np.abs(x[0]) < 0.5 * w) & (x[1] > z0) & (x[1] < z0 + hp)
+    phase = np.where(inside, il, ig).astype(np.int64)
+    p0 = table[ig, 3]
+    rho = np.where(inside, _density(table, il, [p0])[0],
+                   _density(table, ig, [p0])[0])
+    omega = np.full(x.shape[1], dx * dx)
+    e0, e1 = np.array([1.0, 0.0]), np.array([0.0, 1.0])
+    zero = np.zeros(2)
+    walls = np.array([[[x_lo, 0.0], e0, zero],          # centre plane (symmetry) or left wall
+                      [[0.5 * W, 0.0], -e0, zero],      # right wall
+                      [[0.0, 0.0], e1, zero],           # floor
+                      [[0.0, H], -e1, zero]])           # roof
+    probes = [Probe("bottom_centre", np.array([0.0, 0.0]), e1),
+              Probe("bottom_patch_edge", np.array([0.5 * w, 0.0]), e1)]
+    rho_l = phases[il]["rho0"]
+    impact = rho_l * grav * hp / p0 if grav > 0 else float("nan")
+    return Setup(_pack(x, omega, rho * omega, np.zeros_like(x)), phase, table,
+                 list(scene.phases), walls, probes, np.array([x_lo, 0.0]), np.array([0.5 * W, H]),
+                 p0, impact,
+                 interface_probes=[("centre_line", np.array([0.0]), il)])
+
+
+BUILDERS = {"gas_column_1d": gas_column_1d, "shock_tube_1d": shock_tube_1d,
+            "falling_patch_2d": falling_patch_2d}
 
 
 def build(scene) -> Setup:

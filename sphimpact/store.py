@@ -241,6 +241,29 @@ def to_dataset(result: RunResult) -> xr.Dataset:
         }),
     }
 
+    if result.filling_min is not None:
+        data_vars["filling_min"] = ("time", _f64("filling_min", result.filling_min, (nt,)), {
+            "units": "1",
+            "long_name": "minimum over particles of the kernel sum omega_i W_ii + sum_j omega_j W_ij "
+                         "(filling ratio; ~1 filled, ~0.5 free surface, lower: void cavity)",
+            "comment": "sampled at the first stage of each step",
+        })
+    nip = len(result.interface_names)
+    if nip:
+        coords["interface_name"] = ("interface", np.asarray(
+            [str(n) for n in result.interface_names], dtype=str).reshape(nip), {
+            "units": "1", "long_name": "interface probe name"})
+        coords["interface_phase"] = ("interface", np.asarray(
+            [str(n) for n in result.interface_phase], dtype=str).reshape(nip), {
+            "units": "1", "long_name": "phase whose lowest particle on the probe line is tracked"})
+        data_vars["interface_height"] = (("interface", "time"), _f64(
+            "interface_height", result.interface_height, (nip, nt)), {
+            "units": "m", "long_name": "height of the lowest particle of the phase on the "
+                                       "vertical probe line (its lower interface)"})
+        data_vars["interface_velocity"] = (("interface", "time"), _f64(
+            "interface_velocity", result.interface_velocity, (nip, nt)), {
+            "units": "m s-1", "long_name": "vertical velocity of that particle"})
+
     # --- particle snapshots
     snaps = dict(result.snapshots)
     per_particle = {}

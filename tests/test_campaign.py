@@ -435,3 +435,23 @@ def test_bad_campaign_raises_input_error_in_process(path):
     with pytest.raises(InputError) as err:
         load_campaign(path)
     assert expected_text(path) in str(err.value)
+
+
+def test_table2_campaign_matrix():
+    """Table 2 (PHYSICS.md §5): R1, R2 at scale 1; only R1 is Froude-scaled
+    ([scaling] cases); 15,000 particles at both scales (dx = 0.1 m, 0.1/40 m);
+    CFS sound speeds exactly /sqrt(40); the impact number from the patch height."""
+    from sphimpact.campaign import load_campaign, scene_quantities
+    from sphimpact.setups import build
+    camp = load_campaign(Path(__file__).resolve().parents[1] / "campaigns" / "table2.toml")
+    assert [r.name for r in camp.runs] == ["R1", "R2", "PFS1", "CFS1"]
+    q = {r.name: scene_quantities(r.scene) for r in camp.runs}
+    assert q["CFS1"]["c_gas"] == pytest.approx(343.0 / math.sqrt(40), rel=1e-15)
+    assert q["CFS1"]["c_liquid"] == pytest.approx(700.0 / math.sqrt(40), rel=1e-15)
+    assert q["PFS1"]["dx"] == pytest.approx(0.1 / 40, rel=1e-15)
+    # S = rho_l g h / p0 with h = patch height 5 m, p0 = 1.2 * 343^2 / 1.4
+    assert q["R1"]["impact_number"] == pytest.approx(1000 * 9.81 * 5 / (1.2 * 343**2 / 1.4))
+    assert q["CFS1"]["impact_number"] == pytest.approx(q["R1"]["impact_number"], rel=1e-12)
+    assert q["PFS1"]["impact_number"] == pytest.approx(q["R1"]["impact_number"] / 40, rel=1e-12)
+    for r in camp.runs:
+        assert build(r.scene).y.shape[1] == 15000

@@ -86,3 +86,19 @@ def test_mpi_rank_failure_aborts_and_rerun_resumes(tmp_path):
     files = list((out / "runs").glob("*.nc"))
     assert len(files) == 4 and all(is_complete(f) for f in files)
     assert not list((out / "runs").glob(".*"))   # no stale claims or temporaries
+
+
+@pytest.mark.skipif(shutil.which("mpiexec", path=os.path.dirname(sys.executable)) is None
+                    and shutil.which("mpiexec") is None, reason="no mpiexec")
+def test_run_on_several_ranks_is_refused(tmp_path):
+    """One run is not decomposed over ranks: N copies writing one file would be
+    wrong, so `mpiexec -n 2 sphimpact run` stops before computing (exit 2, one
+    line, nothing written)."""
+    mpiexec = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
+    res = subprocess.run([mpiexec, "-n", "2", sys.executable, "-m", "sphimpact", "run",
+                          "falling_patch_2d", "-q", "-o", str(tmp_path / "x.nc")],
+                         env=ENV, capture_output=True, text=True, timeout=300)
+    assert res.returncode == 2, res.stderr
+    lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "not decomposed over MPI ranks" in lines[0], res.stderr
+    assert list(tmp_path.iterdir()) == []

@@ -8,6 +8,10 @@ CSV tables follow the index and are byte-identical on a rebuild, the page
 loads in a headless browser without console errors; bad input is refused
 with exit code 2 and nothing written. The Pareto and order helpers are
 unit-tested on synthetic tables.
+
+A third tiny sweep, the 2D falling patch (R1, R2 and CFS1 at dx = 0.5 and
+0.25 m to 0.1 s full scale, drop height 2 m so that dx = 0.5 m is allowed),
+checks the falling_patch_2d sections (PHYSICS.md §5).
 """
 from __future__ import annotations
 
@@ -244,3 +248,111 @@ def test_observed_order():
     assert observed_order(dx, 3.0 * dx**2) == pytest.approx(2.0)
     assert observed_order(dx, -0.1 * dx) == pytest.approx(1.0)
     assert np.isnan(observed_order([0.5], [0.1]))
+
+
+# -- 2D falling patch (PHYSICS.md §5, paper Table 2) ----------------------------
+
+# R1 (light gas), R2 (heavy gas) and R1 at 1:40 under complete Froude scaling,
+# each at dx = 0.5 and 0.25 m (600 and 2,400 particles in the half tank), to
+# 0.1 s full scale: the patch is still falling (touch-down at 0.64 s from the
+# 2 m drop used here, 2 m so that dx = 0.5 m resolves the gap with 4 particles).
+# Partial Froude scaling is left out: at the same sound speeds and 1/40 of the
+# lengths it takes ~6x the steps. Runtime: ~25-35 s for the six runs on one
+# core (~2 s each at dx = 0.5, ~10 s at dx = 0.25), plus the one-off numba
+# compile (~50 s) when the cache is cold; each report build takes a few s.
+PATCH = {
+    "campaign": {"name": "patch", "base": "falling_patch_2d"},
+    "defaults": {"numerics.t_end": 0.1, "output.snapshot_every": 0.05,
+                 "geometry.drop_height": 2.0},
+    "case": [{"name": "R1", "set": {"phases.gas.rho0": 1.2}},
+             {"name": "R2", "set": {"phases.gas.rho0": 4.0}}],
+    "axis": [{"key": "numerics.dx", "label": "dx", "values": [0.5, 0.25]}],
+    "scaling": {"ratio": 40, "laws": ["cfs"], "cases": ["R1"], "names": {"cfs": "CFS{index}"}},
+}
+PATCH_SECTIONS = ("Bottom pressure at full scale (paper Figs 8-9)",
+                  "Interface velocity on the centre line (paper Fig. 7)",
+                  "Particles (paper Fig. 10)", "Filling ratio and conservation",
+                  "Convergence of the bottom-centre peak")
+
+
+@pytest.fixture(scope="module")
+def patch_report(tmp_path_factory):
+    """The 2D sweep (see PATCH for its runtime) and its report."""
+    import numba
+    root = tmp_path_factory.mktemp("patch")
+    sw = root / "patch"
+    # one thread: at dx = 0.25 m the pair loops are threaded (> threads.MIN_PAIRS
+    # pairs), and on a busy machine two threads were ~20x slower than one
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        sweep(expand(PATCH), sw, progress=False)
+    finally:
+        numba.set_num_threads(threads)
+    out = root / "reports" / "patch"
+    run_report(sw, "--out", out)
+    return sw, out
+
+
+def test_falling_patch_sections_files_and_rebuild(patch_report):
+    sw, out = patch_report
+    page = (out / "index.html").read_text(encoding="utf-8")
+    for title in PATCH_SECTIONS:
+        assert title in page, title
+    assert "no report section for this kind yet" not in page
+    files = [r for r in page_refs(out).refs if not r.startswith("#")]
+    for ref in files:
+        assert (out / urlparse(ref).path).is_file(), f"index.html references missing {ref}"
+    for name in ("patch_pressure.csv", "patch_velocity.csv", "patch_r1_r2.csv",
+                 "patch_snapshots.csv", "patch_filling.csv", "patch_convergence.csv",
+                 "patch_velocity.png", "patch_filling.png", "patch_convergence_1.png",
+                 "patch_particles_R1_dx0.25.png"):
+        assert f"patch/{name}" in files, name
+    assert sum(p.stat().st_size for p in out.rglob("*") if p.is_file()) < 2_000_000
+    before = csv_bytes(out)
+    run_report(sw, "--out", out)
+    assert csv_bytes(out) == before
+
+
+def test_falling_patch_tables_physics(patch_report):
+    _, out = patch_report
+    t = out / "patch"
+    g, drop = 9.81, 2.0
+    t_ff = np.sqrt(2 * drop / g)
+    pr = pd.read_csv(t / "patch_pressure.csv").set_index("case")
+    # complete Froude scaling: CFS1 is R1 after scaling back (PHYSICS.md §3)
+    for dx in ("0.5", "0.25"):
+        r1, cfs = pr.loc[f"R1_dx{dx}"], pr.loc[f"CFS1_dx{dx}"]
+        assert cfs["ratio"] == 40 and r1["ratio"] == 1
+        assert cfs["peak_fs_Pa"] == pytest.approx(r1["peak_fs_Pa"], rel=1e-6)
+        assert cfs["t_peak_fs_s"] == pytest.approx(r1["t_peak_fs_s"], rel=1e-6)
+        assert cfs["peak_over_scale1"] == pytest.approx(1.0, rel=1e-6)
+    # free-fall touch-down at full scale, whatever the run's scale
+    np.testing.assert_allclose(pr["t_free_fall_fs_s"], t_ff, rtol=1e-6)
+    np.testing.assert_allclose(pr["touch_down_speed_fs_m_s"], g * t_ff, rtol=1e-6)
+    vel = pd.read_csv(t / "patch_velocity.csv").set_index("case")
+    # the runs end before 0.4 s: no value there; at their end the free-fall line is -g t
+    assert vel["v_04_fs_m_s"].isna().all()
+    np.testing.assert_allclose(vel["t_end_fs_s"], 0.1, rtol=1e-6)
+    np.testing.assert_allclose(vel["free_fall_end_fs_m_s"], -g * 0.1, rtol=1e-6)
+    np.testing.assert_allclose(vel["v_touch_down_fs_m_s"], -g * t_ff, rtol=1e-6)
+    # still (nearly) in free fall: the gas barely slows the patch yet
+    np.testing.assert_allclose(vel["v_end_fs_m_s"], -g * 0.1, rtol=0.05)
+    # and CFS1 moves as R1 after scaling (velocities x sqrt(lambda))
+    for dx in ("0.5", "0.25"):
+        assert vel.loc[f"CFS1_dx{dx}", "v_end_fs_m_s"] == pytest.approx(
+            vel.loc[f"R1_dx{dx}", "v_end_fs_m_s"], rel=1e-6)
+    pair = pd.read_csv(t / "patch_r1_r2.csv")
+    assert len(pair) == 2 and np.isfinite(pair["dv_R2_minus_R1_m_s"]).all()
+    fill = pd.read_csv(t / "patch_filling.csv")
+    assert (fill["mass_error"] < 1e-9).all()
+    assert ((fill["filling_min"] > 0.5) & (fill["filling_min"] < 1.2)).all()
+    snaps = pd.read_csv(t / "patch_snapshots.csv")
+    assert set(snaps["case"]) == {"R1_dx0.5", "R1_dx0.25", "R2_dx0.5", "R2_dx0.25"}
+    conv = pd.read_csv(t / "patch_convergence.csv")
+    assert sorted(set(conv["case"].str.split("_").str[0])) == ["CFS1", "R1", "R2"]
+    for _, grp in conv.groupby("group"):
+        assert list(grp["dx_fs_m"]) == [0.5, 0.25]
+        assert grp["peak_vs_finest"].iloc[-1] == 0.0
+    np.testing.assert_allclose(conv.set_index("case").loc[pr.index, "peak_fs_Pa"],
+                               pr["peak_fs_Pa"], rtol=1e-5)

@@ -62,19 +62,21 @@ def test_default_scene_is_gas_column():
     assert s == load_scene("gas_column_1d")
 
 
-@pytest.mark.parametrize("name", ["gas_column_1d", "shock_tube_1d"])
-def test_builtin_resolves_to_its_own_file(name):
+@pytest.mark.parametrize("name, dim", [("gas_column_1d", 1), ("shock_tube_1d", 1),
+                                       ("falling_patch_2d", 2)])
+def test_builtin_resolves_to_its_own_file(name, dim):
     s = load_scene(name)
     with open(BUILTIN_DIR / f"{name}.toml", "rb") as f:
         assert s.data == tomllib.load(f)
-    assert s.kind == name and s.dim == 1
+    assert s.kind == name and s.dim == dim
     assert s.description  # first comment line of the file
 
 
 def test_builtin_scenes_and_kinds():
     scenes = builtin_scenes()
-    assert {"gas_column_1d", "shock_tube_1d"} <= set(scenes)
-    assert set(KINDS) == {"gas_column_1d", "shock_tube_1d"}
+    assert {"gas_column_1d", "shock_tube_1d", "falling_patch_2d"} <= set(scenes)
+    assert set(KINDS) == {"gas_column_1d", "shock_tube_1d", "falling_patch_2d"}
+    assert scenes["falling_patch_2d"].dim == 2
     assert scenes["shock_tube_1d"].name == "water_air"
     assert scenes["gas_column_1d"].description.startswith("1D gas column")
 

@@ -1,0 +1,87 @@
+"""Table 2 acceptance (campaigns/table2.toml: R1, R2, PFS1, CFS1, 15,000
+particles in the half tank, to 0.75 s full scale): the 2D issue's numbers.
+
+Slow (about 1 h of CPU: PFS1 alone needs ~6x the steps of R1): run with
+`pytest -m slow tests/test_table2_validation.py`. To check an existing
+sweep directory instead of recomputing, point SPHIMPACT_TABLE2_SWEEP at it
+(e.g. sweeps/table2 after `mpiexec -n 2 sphimpact sweep campaigns/table2.toml`);
+missing runs are computed into it.
+
+References: free fall (no gas) for the interface velocity before the gas
+cushion acts; exact discrete Froude similarity for CFS1; the paper's
+qualitative statements (R2 decelerates earlier, lower and longer pulse; PFS1
+oscillates).
+"""
+import math
+import os
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from sphimpact.analysis import dominant_frequency, patch_metrics, rise_time
+from sphimpact.campaign import load_campaign
+from sphimpact.store import read_run
+from sphimpact.sweep import run_path, sweep
+
+pytestmark = pytest.mark.slow
+ROOT = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def table2(tmp_path_factory):
+    camp = load_campaign(ROOT / "campaigns" / "table2.toml")
+    out = Path(os.environ.get("SPHIMPACT_TABLE2_SWEEP") or tmp_path_factory.mktemp("table2"))
+    index = sweep(camp, out, progress=False).set_index("case")
+    runs = {r.name: read_run(run_path(out, r)) for r in camp.runs}
+    return index, runs
+
+
+def test_r1_acceptance(table2):
+    index, runs = table2
+    assert (index.status == "complete").all()
+    m = patch_metrics(runs["R1"])
+    assert 0.50 <= m["rise_time"] <= 0.58, m                 # the issue: rise at 0.50-0.58 s
+    assert abs(m["free_fall_error_04"]) < 0.03, m            # within 3 % of free fall at 0.4 s
+    assert m["interface_height_end"] > 0 and m["gas_under_liquid_end"] > 0, m   # gas trapped
+    assert m["mass_error"] < 1e-12, m                        # mass per phase to round-off
+    assert m["gas_in_liquid_end"] == 0, m
+    assert m["filling_min"] > 0.8, m                         # no void cavity (shifting on)
+
+
+def test_r2_decelerates_earlier_lower_longer(table2):
+    _, runs = table2
+    r1, r2 = patch_metrics(runs["R1"]), patch_metrics(runs["R2"])
+    t1 = rise_time(runs["R1"].time.values, runs["R1"].probe_pressure.values[0],
+                   float(runs["R1"].attrs["p0"]))
+    v1 = np.interp(t1, runs["R1"].time.values, runs["R1"].interface_velocity.values[0])
+    v2 = np.interp(t1, runs["R2"].time.values, runs["R2"].interface_velocity.values[0])
+    assert v2 - v1 > 0.1, (v1, v2)        # heavier gas: slower before R1's pressure rise
+    assert r2["peak_gauge_Pa"] < 0.9 * r1["peak_gauge_Pa"], (r1, r2)   # paper: ~30 % lower
+    assert r2["pulse_width"] > r1["pulse_width"], (r1, r2)
+
+
+def test_cfs1_is_exactly_froude_similar(table2):
+    _, runs = table2
+    fs, ms = runs["R1"], runs["CFS1"]
+    lam = 1.0 / float(ms.attrs["scale"])
+    assert np.allclose(ms.time.values * math.sqrt(lam), fs.time.values, rtol=1e-9, atol=0)
+    g_fs = fs.probe_pressure.values[0] - float(fs.attrs["p0"])
+    g_ms = (ms.probe_pressure.values[0] - float(ms.attrs["p0"])) * lam
+    assert np.max(np.abs(g_ms - g_fs)) < 1e-6 * np.max(np.abs(g_fs))
+
+
+def test_pfs1_oscillates_faster(table2):
+    _, runs = table2
+    freq = {}
+    for name in ("R1", "PFS1"):
+        ds = runs[name]
+        lam = 1.0 / float(ds.attrs["scale"])
+        m = patch_metrics(ds)
+        t = ds.time.values * math.sqrt(lam)
+        f = dominant_frequency(t, ds.probe_pressure.values[0],
+                               (m["t_peak"] + m["pulse_width"]) * math.sqrt(lam))
+        freq[name] = f
+    # the gas pocket of PFS1 is 40x stiffer relative to the liquid: its oscillation
+    # (absent at full scale) is well above R1's dominant frequency, at full scale
+    assert freq["PFS1"] > 2.0 * freq["R1"], freq
