@@ -8,7 +8,7 @@ sweep directory instead of recomputing, point SPHIMPACT_TABLE2_SWEEP at it
 missing runs are computed into it.
 
 References: free fall (no gas) for the interface velocity before the gas
-cushion acts; exact discrete Froude similarity for CFS1; the paper's
+cushion acts; discrete Froude similarity for CFS1; the paper's
 qualitative statements (R2 decelerates earlier, lower and longer pulse; PFS1
 oscillates).
 """
@@ -61,14 +61,25 @@ def test_r2_decelerates_earlier_lower_longer(table2):
     assert r2["pulse_width"] > r1["pulse_width"], (r1, r2)
 
 
-def test_cfs1_is_exactly_froude_similar(table2):
+def test_cfs1_is_froude_similar(table2):
+    """CFS1 is R1's discrete problem after Froude scaling, up to the round-off
+    of the scaled inputs (343/sqrt(40), 0.1/40, ... are not exact in binary).
+    Measured: equal to 8e-9 of the peak up to 0.3 s full scale; from ~0.35 s
+    the difference grows by e every ~13 ms (as between R1 and R1 with c_gas
+    changed by 1e-13: the sheared gas jets at the patch edges amplify any
+    perturbation), and the first peak differs by 0.6 %. Asserted: 1e-6
+    before 0.3 s, 2 % on the peak and its time."""
     _, runs = table2
     fs, ms = runs["R1"], runs["CFS1"]
     lam = 1.0 / float(ms.attrs["scale"])
-    assert np.allclose(ms.time.values * math.sqrt(lam), fs.time.values, rtol=1e-9, atol=0)
+    tf = fs.time.values
+    tm = ms.time.values * math.sqrt(lam)
     g_fs = fs.probe_pressure.values[0] - float(fs.attrs["p0"])
     g_ms = (ms.probe_pressure.values[0] - float(ms.attrs["p0"])) * lam
-    assert np.max(np.abs(g_ms - g_fs)) < 1e-6 * np.max(np.abs(g_fs))
+    early = tf <= 0.3
+    assert np.max(np.abs(np.interp(tf[early], tm, g_ms) - g_fs[early])) < 1e-6 * g_fs.max()
+    assert abs(g_ms.max() / g_fs.max() - 1) < 0.02
+    assert abs(tm[np.argmax(g_ms)] / tf[np.argmax(g_fs)] - 1) < 0.02
 
 
 def test_pfs1_oscillates_faster(table2):
