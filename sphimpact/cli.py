@@ -219,7 +219,7 @@ def _set_threads(n: int | None) -> None:
 def _refuse_mpi_ranks() -> None:
     """`mpiexec -n N sphimpact run` with N > 1 would run N copies of the same
     run into one file: one run is not decomposed over ranks (yet)."""
-    from sphimpact.sweep import mpi_comm
+    from sphimpact.mpi import mpi_comm
     comm = mpi_comm()
     if comm is None:
         return

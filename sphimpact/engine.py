@@ -26,8 +26,8 @@ from .muscl import LIMITERS
 from .neighbours import dim_tag, empty_neighbour_state
 from .result import RunResult
 from .rhs import (MODE_ADVANCE, MODE_RHS, N_SWITCHES, SW_GRAVITY, SW_INTERFACE, SW_MUSCL,
-                  SW_RENORM, SW_RIEMANN, SW_SAME_VARIANT, SW_SHIFTING, SW_WALLS, stepper_for,
-                  workspace)
+                  SW_RENORM, SW_RIEMANN, SW_SAME_VARIANT, SW_SHIFTING, SW_WALLS, WS_FILLMIN, WS_V0,
+                  stepper_for, workspace)
 from .setups import build
 from .shifting import DEFAULT_COEFFICIENT as DEFAULT_SHIFTING
 
@@ -120,12 +120,12 @@ class Engine:
     @property
     def transport_velocity(self):
         """v0 of the last evaluated state (u + du with shifting, else u)."""
-        return self.ws[13] if self.switches[SW_SHIFTING] else self.u
+        return self.ws[WS_V0] if self.switches[SW_SHIFTING] else self.u
 
     @property
     def filling_min(self):
         """min_i of the kernel sum at the last evaluated state (shifting.py)."""
-        return float(self.ws[12][0])
+        return float(self.ws[WS_FILLMIN][0])
 
     @property
     def n_builds(self):

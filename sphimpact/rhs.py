@@ -45,7 +45,7 @@ from .neighbours import (G_C, G_H, G_OMEGA, G_P, G_RHO, G_U, G_V0, G_X, VERLET_S
                          fluid_pair_geometry, verlet_check, wall_pair_geometry)
 from .shifting import kernel_sums, shifting_velocity
 from .threads import (reduce_particles, reduce_rows, same_phase_threaded, sums_threaded,
-                      thread_buffers, thread_count, zero_buffers)
+                      thread_buffers, thread_count)
 from .renormalisation import (invert_moments, moments_fluid, moments_wall,
                               pair_vectors_fluid, pair_vectors_plain_range,
                               pair_vectors_wall)
@@ -57,6 +57,10 @@ from .walls import ghost_list, ghost_positions, update_ghosts
 N_SWITCHES = 8
 
 MODE_ADVANCE, MODE_RHS = 0, 1
+
+# Slots of the workspace tuple read outside the stepper (Engine): the minimum
+# kernel sum of the last evaluation, and the shifted transport velocity.
+WS_FILLMIN, WS_V0 = 12, 13
 
 
 @njit(cache=True)
@@ -233,8 +237,6 @@ def stepper(walls, renorm, muscl, interface, gravity, same_variant, riemann, shi
                         same_phase_sums_fluid(k0, k_s, pi, pj, rr, ee, ff, omega, p, u, bsame,
                                               grad, dtag)
                     else:
-                        zero_buffers(tbm, ntm)
-                        zero_buffers(tbg, ntm)
                         sums_threaded(ntm, tbm, tbg, k0, k_s, pi, pj, rr, ee, ff, omega, p, u,
                                       dtag)
                         reduce_particles(tbm, ntm, bsame)
@@ -274,7 +276,6 @@ def stepper(walls, renorm, muscl, interface, gravity, same_variant, riemann, shi
                     F.same_phase(SAME, k0, k_s, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                  phase, eos, grad, gvec, dm, domega, dq, dtag)
                 else:
-                    zero_buffers(tbuf, nts)
                     same_phase_threaded(SAME, nts, tbuf, k0, k_s, pi, pj, rr, ee, av, omega,
                                         rho, u, p, c, v0, phase, eos, grad, gvec, dtag)
                     reduce_rows(tbuf, nts, d, out)

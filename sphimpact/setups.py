@@ -11,7 +11,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from scipy.integrate import solve_ivp
 
-from .eos import eos_density, phase_table
+from .eos import PREF, eos_density, phase_table
 from .errors import InputError
 
 
@@ -217,7 +217,7 @@ def falling_patch_2d(scene) -> Setup:
     x = _lattice((x_lo, 0.0), (0.5 * W, H), dx)
     inside = (np.abs(x[0]) < 0.5 * w) & (x[1] > z0) & (x[1] < z0 + hp)
     phase = np.where(inside, il, ig).astype(np.int64)
-    p0 = table[ig, 3]
+    p0 = table[ig, PREF]    # gas p0 = K
     rho = np.where(inside, _density(table, il, [p0])[0],
                    _density(table, ig, [p0])[0])
     omega = np.full(x.shape[1], dx * dx)

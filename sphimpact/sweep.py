@@ -29,19 +29,9 @@ import pandas as pd
 
 from .campaign import Campaign, Run
 from .errors import InputError, SimulationFailure
+from .mpi import mpi_comm
 
-MPI_ENV = ("PMI_SIZE", "PMI_RANK", "OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "MPI_LOCALNRANKS",
-           "SLURM_PROCID")
-
-
-def mpi_comm():
-    """COMM_WORLD when launched by an MPI launcher with more than one rank, else None."""
-    if not any(k in os.environ for k in MPI_ENV):
-        return None
-    from mpi4py import MPI
-    comm = MPI.COMM_WORLD
-    return comm if comm.Get_size() > 1 else None
-
+mpi_comm = mpi_comm   # sweep.mpi_comm: the rank set a sweep runs on (mpi.py)
 
 def run_path(out: Path, run: Run) -> Path:
     return out / "runs" / f"{run.run_id}.nc"

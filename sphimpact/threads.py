@@ -4,8 +4,8 @@ pair does is in fluxes.py / muscl.py; this module only splits and joins).
 A pair loop scatters into both particles of each pair, so two threads
 working on different pairs may write the same particle. ``*_threaded`` run
 a serial loop on contiguous chunks of the pair range [k0, k1), one chunk per
-numba thread (``prange``), each into its own zeroed copy of the outputs
-(``thread_buffers``, ``zero_buffers``); ``reduce_*`` then add the copies in
+numba thread (``prange``), each into its own copy of the outputs
+(``thread_buffers``), which that thread zeroes first; ``reduce_*`` then add the copies in
 thread order (a parallel loop over particles). The stage (rhs.py) calls the
 serial loop directly when one thread is used: the stepper itself is not a
 parallel function (numba's parallel transform of it made every stage ~15x
@@ -63,12 +63,12 @@ def chunk(t, nt, k0, k1):
     return a, min(k1, a + size)
 
 
-@njit(cache=True, parallel=True)
-def zero_buffers(buf, nt):
-    for t in range(nt):
-        b = buf[t].reshape(-1)
-        for i in prange(b.shape[0]):
-            b[i] = 0.0
+@njit(cache=True, inline="always")
+def _zero(a):
+    """a[...] = 0 for a C-contiguous array (the caller's thread)."""
+    b = a.reshape(-1)
+    for i in range(b.shape[0]):
+        b[i] = 0.0
 
 
 @njit(cache=True, parallel=True)
@@ -96,11 +96,12 @@ def reduce_particles(buf, nt, out):
 def same_phase_threaded(variant, nt, tbuf, k0, k1, pi, pj, rr, ee, av, omega, rho, u, p, c,
                         v0, phase, eos, grad, gvec, dtag):
     """fluxes.same_phase on nt threads, chunk th into the rows of tbuf[th]
-    (omega, m, q rows as in the derivative array)."""
+    (omega, m, q rows as in the derivative array), zeroed by its thread."""
     d = dtag.ndim
     for th in prange(nt):
         a, b = chunk(th, nt, k0, k1)
         o = tbuf[th]
+        _zero(o)
         same_phase(variant, a, b, pi, pj, rr, ee, av, omega, rho, u, p, c, v0, phase, eos, grad,
                    gvec, o[d + 1], o[d], o[d + 2:], dtag)
 
@@ -110,4 +111,6 @@ def sums_threaded(nt, tbm, tbg, k0, k1, pi, pj, rr, ee, ff, omega, p, u, dtag):
     """muscl.same_phase_sums_fluid on nt threads, into tbm[th], tbg[th]."""
     for th in prange(nt):
         a, b = chunk(th, nt, k0, k1)
+        _zero(tbm[th])
+        _zero(tbg[th])
         same_phase_sums_fluid(a, b, pi, pj, rr, ee, ff, omega, p, u, tbm[th], tbg[th], dtag)

@@ -1,0 +1,16 @@
+"""Whether this process runs under an MPI launcher (light to import: the CLI
+asks before anything heavy is loaded; mpi4py is imported only when an MPI
+launcher's environment is present)."""
+import os
+
+MPI_ENV = ("PMI_SIZE", "PMI_RANK", "OMPI_COMM_WORLD_SIZE", "PMIX_RANK", "MPI_LOCALNRANKS",
+           "SLURM_PROCID")
+
+
+def mpi_comm():
+    """COMM_WORLD when launched by an MPI launcher with more than one rank, else None."""
+    if not any(k in os.environ for k in MPI_ENV):
+        return None
+    from mpi4py import MPI
+    comm = MPI.COMM_WORLD
+    return comm if comm.Get_size() > 1 else None
