@@ -29,9 +29,11 @@ import pandas as pd
 
 from .campaign import Campaign, Run
 from .errors import InputError, SimulationFailure
-from .mpi import mpi_comm
+from . import mpi as _mpi
 
-mpi_comm = mpi_comm   # sweep.mpi_comm: the rank set a sweep runs on (mpi.py)
+# re-exported (sweep.mpi_comm, sweep.MPI_ENV): the rank set a sweep runs on (mpi.py)
+MPI_ENV = _mpi.MPI_ENV
+mpi_comm = _mpi.mpi_comm
 
 def run_path(out: Path, run: Run) -> Path:
     return out / "runs" / f"{run.run_id}.nc"
