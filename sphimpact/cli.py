@@ -59,8 +59,11 @@ def _one_line(text: str) -> str:
 
 
 def echo_error(message: str) -> None:
-    """Print ``error: <message>`` as one line on stderr."""
-    click.echo(f"error: {_one_line(message)}", err=True)
+    """Print ``error: <message>`` as one line on stderr (under an MPI launcher
+    on rank 0 only: every rank meets the same input error)."""
+    from sphimpact.mpi import launcher_rank
+    if launcher_rank() == 0:
+        click.echo(f"error: {_one_line(message)}", err=True)
 
 
 class CliInputError(click.ClickException):
@@ -216,20 +219,6 @@ def _set_threads(n: int | None) -> None:
     numba.set_num_threads(min(int(n), numba.config.NUMBA_NUM_THREADS))
 
 
-def _refuse_mpi_ranks() -> None:
-    """`mpiexec -n N sphimpact run` with N > 1 would run N copies of the same
-    run into one file: one run is not decomposed over ranks (yet)."""
-    from sphimpact.mpi import mpi_comm
-    comm = mpi_comm()
-    if comm is None:
-        return
-    if comm.Get_rank() != 0:
-        sys.exit(2)             # rank 0 says why, once
-    raise InputError("mpiexec", f"one run is not decomposed over MPI ranks ({comm.Get_size()} "
-                                "ranks); run it on one rank with --threads N, or spread a "
-                                "campaign over ranks with `mpiexec -n N sphimpact sweep`")
-
-
 @cli.command(context_settings=_CONTEXT)
 @click.argument("scene", required=False, metavar="[SCENE]")
 @click.option("--set", "overrides", multiple=True, metavar="KEY=VALUE", help=_SET_HELP)
@@ -245,21 +234,25 @@ def run(ctx: click.Context, scene: str | None, overrides: tuple[str, ...], outpu
 
     SCENE is a built-in scene name (see `sphimpact scenes`; default
     gas_column_1d) or the path of a TOML scene file. The scene and the
-    output location are checked before anything is computed.
+    output location are checked before anything is computed. Under
+    `mpiexec -n N sphimpact run ...` the run is decomposed over the N ranks
+    (slabs with halos; equal to the one-rank run within round-off).
     """
     sc = load_scene(scene, list(overrides))
     path = check_output_path(Path(output) if output else Path.cwd() / f"{sc.name}.nc")
-    _refuse_mpi_ranks()
+    from sphimpact.mpi import mpi_comm
+    comm = mpi_comm()          # under mpiexec -n N (N > 1): one run over N ranks
+    root = comm is None or comm.Get_rank() == 0
 
     # Only now the heavy imports (numba compiles the kernels here).
     from sphimpact.engine import simulate
     from sphimpact.store import write_run
-    _set_threads(threads)
+    _set_threads(threads if threads or comm is None else 1)
 
-    progress = _Progress(sc, enabled=not quiet)
+    progress = _Progress(sc, enabled=not quiet and root)
     t0 = time.perf_counter()
     try:
-        result = simulate(sc, progress=progress)
+        result = simulate(sc, progress=progress, comm=comm)
     except SimulationFailure as exc:
         progress.close()
         note = ""
@@ -275,6 +268,8 @@ def run(ctx: click.Context, scene: str | None, overrides: tuple[str, ...], outpu
     finally:
         progress.close()
     wall = time.perf_counter() - t0
+    if not root:
+        return                 # rank 0 writes the file
     try:
         write_run(result, path)
     except OSError as werr:  # e.g. disk full, directory removed during the run
@@ -364,20 +359,29 @@ def scenes(name: str | None, as_toml: bool, overrides: tuple[str, ...]) -> None:
 @click.option("--quiet", "-q", is_flag=True, help="No progress bar.")
 @click.option("--threads", "-t", type=click.IntRange(min=1), default=None, metavar="N",
               help=_THREADS_HELP + " Under mpiexec with several ranks the default is 1 per rank.")
+@click.option("--ranks-per-run", type=click.IntRange(min=1), default=1, metavar="K",
+              help="Under mpiexec: decompose each run over K ranks (groups of K ranks "
+                   "share the campaign's runs); default 1, one run per rank.")
+@click.option("--only", "only", multiple=True, metavar="CASE",
+              help="Run only this run of the campaign (its case name as --dry-run lists "
+                   "it; wildcards allowed, e.g. 'R1_dx0.[01]*'). Repeatable; the index "
+                   "lists every run, the others as pending.")
 def sweep(campaign: str, out: str | None, dry_run: bool, force: bool, quiet: bool,
-          threads: int | None) -> None:
+          threads: int | None, ranks_per_run: int, only: tuple[str, ...]) -> None:
     """Run a campaign (calculation matrix) into a sweep directory.
 
     CAMPAIGN is a campaign TOML file (see campaigns/). Each run is stored once
     as runs/<run id>.nc (content hash of the resolved scene and code version)
     and summarised in index.csv; re-running skips complete runs. Under
-    `mpiexec -n N sphimpact sweep ...` the runs are spread over the ranks.
+    `mpiexec -n N sphimpact sweep ...` the runs are spread over the ranks
+    (with --ranks-per-run K, each run is decomposed over K of them).
     """
     from sphimpact.campaign import load_campaign
-    from sphimpact.sweep import check_output_dir, dry_run_table, mpi_comm
+    from sphimpact.sweep import check_output_dir, dry_run_table, mpi_comm, select_runs
     from sphimpact.sweep import sweep as run_sweep
 
     camp = load_campaign(campaign)
+    select_runs(camp, only)                 # an unknown --only name: exit 2 before anything
     out_dir = Path(out) if out else Path("sweeps") / camp.name
     if dry_run:
         import pandas as pd
@@ -392,11 +396,18 @@ def sweep(campaign: str, out: str | None, dry_run: bool, force: bool, quiet: boo
             click.echo(table[cols].to_string(index=False, float_format=lambda v: f"{v:.6g}"))
         return
     comm = mpi_comm()
+    size = 1 if comm is None else comm.Get_size()
+    if ranks_per_run > size:
+        raise InputError("--ranks-per-run", f"{ranks_per_run} ranks per run need at least as many "
+                                            f"MPI ranks (this sweep has {size}); launch it with "
+                                            f"`mpiexec -n {ranks_per_run} sphimpact sweep ...` "
+                                            "or drop --ranks-per-run")
     if comm is None or comm.Get_rank() == 0:
         check_output_dir(out_dir)
     _set_threads(threads if threads or comm is None or comm.Get_size() == 1 else 1)
     t0 = time.perf_counter()
-    index = run_sweep(camp, out_dir, force=force, progress=not quiet, comm=comm)
+    index = run_sweep(camp, out_dir, force=force, progress=not quiet, comm=comm,
+                      ranks_per_run=ranks_per_run, only=only)
     if comm is None or comm.Get_rank() == 0:
         counts = index["status"].value_counts().to_dict()
         click.echo(f"{camp.name}: {len(index)} runs in {out_dir} "

@@ -24,10 +24,13 @@ FAILURE_QUANTITY = {NON_FINITE: "non-finite state", NON_POSITIVE: "non-positive 
 
 
 @njit(cache=True)
-def record(y, phase, eos, rho, p, h, grav, probe_pts, iprobe, lo, hi, col):
+def record(y, phase, eos, rho, p, h, grav, probe_pts, iprobe, lo, hi, col, pden):
     """Probe pressures, interface probes (height, vertical velocity; iprobe
     rows: horizontal point, then phase id), mass per phase and energies into
-    ``col``; returns
+    ``col``. With an empty ``pden`` the probe entries are the Shepard ratios;
+    with one entry per probe they are the numerators and pden the
+    denominators (partial sums over a rank's particles, decomposition.py).
+    Returns
     (status, particle): 0 ok, 1 non-finite, 2 non-positive density/volume,
     3 particle outside the domain."""
     d = (y.shape[0] - 2) // 2
@@ -45,7 +48,11 @@ def record(y, phase, eos, rho, p, h, grav, probe_pts, iprobe, lo, hi, col):
             w = y[d, i] * kernel_w(np.sqrt(r2), h[i], d)
             num += w * p[i]
             den += w
-        col[k] = num / den if den > 0.0 else np.nan
+        if pden.shape[0] == nprobe:
+            col[k] = num
+            pden[pr] = den
+        else:
+            col[k] = num / den if den > 0.0 else np.nan
         k += 1
     for pr in range(iprobe.shape[0]):
         kph = int(iprobe[pr, d - 1])

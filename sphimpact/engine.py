@@ -35,7 +35,9 @@ from .shifting import DEFAULT_COEFFICIENT as DEFAULT_SHIFTING
 class Engine:
     """The right-hand side of one scene, assembled from its active effects."""
 
-    def __init__(self, scene, setup):
+    def __init__(self, scene, setup, allocate=True):
+        """``allocate=False``: no particle arrays yet (``allocate`` gives them;
+        decomposition.py sizes them per rank)."""
         self.scene = scene
         self.setup = setup
         num = scene.data["numerics"]
@@ -46,7 +48,6 @@ class Engine:
         if "walls" in self.effects and setup.walls.shape[0] == 0:
             self.effects.remove("walls")
         self.d = setup.dim
-        self.n = setup.y.shape[1]
         self.eta = float(num["eta"])
         self.cfl = float(num["cfl"])
         self.table = INTEGRATORS[num["integrator"]]
@@ -70,12 +71,7 @@ class Engine:
         self.switches = sw
         walls = setup.walls if sw[SW_WALLS] else np.zeros((0, 3, self.d))
         self.walls = np.ascontiguousarray(walls, dtype=float)
-        n, d = self.n, self.d
-        self.rho = np.empty(n)
-        self.u = np.empty((d, n))
-        self.p = np.empty(n)
-        self.c = np.empty(n)
-        self.h = np.empty(n)
+        d = self.d
         self.probe_pts = np.array([pr.point for pr in setup.probes], dtype=float).reshape(
             len(setup.probes), d)
         ip = setup.interface_probes
@@ -84,27 +80,46 @@ class Engine:
             self.iprobe[r, :d - 1] = pt
             self.iprobe[r, d - 1] = k
         self.kernel = stepper_for(sw)          # compiled on first use (or loaded from cache)
-        self.nl = empty_neighbour_state(d, n)  # Verlet list, kept between calls
         self.dtag = dim_tag(d)                 # compiles the stepper for this dimension
         # diagnostics rows: t, dt, probes, interface probes (height, velocity), mass
         # per phase, kinetic/potential/internal energy, filling ratio
         self.n_col = n_col = 2 + len(setup.probes) + 2 * len(ip) + setup.eos.shape[0] + 4
-        self.ws = workspace(d, n, len(self.table.b), n_col, bool(sw[SW_RENORM]),
-                            bool(sw[SW_MUSCL]), shifting=bool(sw[SW_SHIFTING]))
         self.n_pairs = 0
         self._nobuf = np.zeros((n_col, 1))
         self._nody = np.zeros((2 * d + 2, 0))
+        self._noumax = np.zeros(0)
+        self._nopden = np.zeros(0)
+        self.is_root = True
+        if allocate:
+            self.allocate(setup.phase)
+
+    def allocate(self, phase):
+        """Particle arrays for the particles of ``phase`` (their phase ids):
+        primitives, a Verlet list to be built, the stepper's workspace."""
+        self.phase = np.ascontiguousarray(phase, dtype=np.int64)
+        self.n = n = self.phase.shape[0]
+        d = self.d
+        self.rho = np.empty(n)
+        self.u = np.empty((d, n))
+        self.p = np.empty(n)
+        self.c = np.empty(n)
+        self.h = np.empty(n)
+        self.nl = empty_neighbour_state(d, n)  # Verlet list, kept between calls
+        sw = self.switches
+        self.ws = workspace(d, n, len(self.table.b), self.n_col, bool(sw[SW_RENORM]),
+                            bool(sw[SW_MUSCL]), shifting=bool(sw[SW_SHIFTING]))
 
     def primitives(self, y):
-        primitives(y, self.setup.phase, self.setup.eos, self.eta,
+        primitives(y, self.phase, self.setup.eos, self.eta,
                    self.rho, self.u, self.p, self.c, self.h)
 
-    def _call(self, mode, y, t, t_end, t_stop, dt_min, buf, nstep, dy):
+    def _call(self, mode, y, t, t_end, t_stop, dt_min, buf, nstep, dy, umax=None):
         su = self.setup
         out = self.kernel(mode, y, t, t_end, t_stop, dt_min, self.cfl, self.grav, self.rk_a,
-                          self.rk_b, su.phase, su.eos, self.walls, self.gvec, self.eta,
+                          self.rk_b, self.phase, su.eos, self.walls, self.gvec, self.eta,
                           self.probe_pts, self.iprobe, su.domain_lo, su.domain_hi, self.shift,
-                          numba.get_num_threads(), buf, nstep, self.nl, self.ws, dy, self.dtag)
+                          self._noumax if umax is None else umax, numba.get_num_threads(),
+                          buf, nstep, self.nl, self.ws, dy, self.dtag)
         self.nl = out[5]
         self.n_pairs = int(out[4])
         return out[:5]
@@ -139,8 +154,9 @@ class Engine:
     def record(self, y, col):
         self.primitives(y)
         su = self.setup
-        return record(y, su.phase, su.eos, self.rho, self.p, self.h, self.grav,
-                      self.probe_pts, self.iprobe, su.domain_lo, su.domain_hi, col)
+        return record(y, self.phase, su.eos, self.rho, self.p, self.h, self.grav,
+                      self.probe_pts, self.iprobe, su.domain_lo, su.domain_hi, col,
+                      self._nopden)
 
     def advance(self, y, t, t_end, t_stop, dt_min, buf, nstep):
         """RK steps until t_stop (see rhs.stepper); returns (t, nstep, status,
@@ -153,26 +169,57 @@ class Engine:
             return t, nstep, NON_FINITE, -1, 0
 
     def snapshot(self, y):
-        d = self.d
-        self.primitives(y)
-        snap = {}
-        for a, (xn, un) in enumerate(zip(("x", "y", "z"), ("u", "v", "w"))):
-            if a < d:
-                snap[xn] = y[a].copy()
-                snap[un] = self.u[a].copy()
-        snap.update(rho=self.rho.copy(), p=self.p.copy(), mass=y[d + 1].copy(),
-                    volume=y[d].copy(), h=self.h.copy(), phase=self.setup.phase.copy())
-        return snap
+        return snapshot_fields(y, self.phase, self.setup.eos, self.eta)
+
+    # -- the driver's interface (``simulate``; decomposition.py has the same) --
+    def start(self, y0):
+        """The state the driver steps (here y0 itself)."""
+        return y0
+
+    def warm_up(self, y, t_end, buf):
+        """Compile (or load from the cache) every kernel, without a step."""
+        self.advance(y.copy(), 0.0, t_end, 0.0, 0.0, buf.copy(), 0)
+
+    def final_filling(self, y):
+        """The filling ratio of the state y."""
+        self.rhs(y)
+        return self.filling_min
+
+    def finish(self):
+        """Attributes of the run from the engine."""
+        return {}
 
 
-def simulate(scene, progress=None) -> RunResult:
+def snapshot_fields(y, phase, eos, eta):
+    """The stored fields of a snapshot of the packed state y."""
+    d = (y.shape[0] - 2) // 2
+    n = y.shape[1]
+    rho, u, p, c, h = np.empty(n), np.empty((d, n)), np.empty(n), np.empty(n), np.empty(n)
+    primitives(y, phase, eos, eta, rho, u, p, c, h)
+    snap = {}
+    for a, (xn, un) in enumerate(zip(("x", "y", "z"), ("u", "v", "w"))):
+        if a < d:
+            snap[xn] = y[a].copy()
+            snap[un] = u[a]
+    snap.update(rho=rho, p=p, mass=y[d + 1].copy(), volume=y[d].copy(), h=h,
+                phase=np.asarray(phase).copy())
+    return snap
+
+
+def simulate(scene, progress=None, comm=None) -> RunResult | None:
     """Run one scene to numerics.t_end and return its RunResult.
 
     ``progress(t, t_end)`` is called about every 1 % of simulated time.
-    Raises SimulationFailure (with ``.result``, the partial RunResult marked
-    failed) when the run goes unstable."""
+    ``comm``: an MPI communicator of more than one rank decomposes the run over
+    its ranks (decomposition.py); the result is returned on its rank 0, None
+    on the others. Raises SimulationFailure (with ``.result``, the partial
+    RunResult marked failed, on rank 0) when the run goes unstable."""
     setup = build(scene)
-    engine = Engine(scene, setup)
+    if comm is not None and comm.Get_size() > 1:
+        from .decomposition import DecomposedEngine
+        engine = DecomposedEngine(scene, setup, comm)
+    else:
+        engine = Engine(scene, setup)
     t_end = float(scene.data["numerics"]["t_end"])
     snap_every = float(scene.data["output"]["snapshot_every"])
     nprobe = len(setup.probes)
@@ -181,7 +228,7 @@ def simulate(scene, progress=None) -> RunResult:
 
     # Compile (or load from the cache) every kernel this scene uses, timed apart.
     t_c = time.perf_counter()
-    y = setup.y.copy()
+    y = engine.start(setup.y.copy())
     dt0 = engine.dt(y)
     buf = np.empty((ncol, 2))
     buf[:2, 0] = 0.0
@@ -189,7 +236,7 @@ def simulate(scene, progress=None) -> RunResult:
     engine.record(y, col)
     buf[2:-1, 0] = col
     buf[-1, 0] = np.nan
-    engine.advance(y.copy(), 0.0, t_end, 0.0, 0.0, buf.copy(), 0)  # compiles, no step
+    engine.warm_up(y, t_end, buf)
     compile_time = time.perf_counter() - t_c
 
     t_w = time.perf_counter()
@@ -226,8 +273,12 @@ def simulate(scene, progress=None) -> RunResult:
 
     buf = buf[:, :nstep + 1]
     if not status:
-        engine.rhs(y)           # the filling ratio of the final state
-        buf[-1, nstep] = engine.filling_min
+        buf[-1, nstep] = engine.final_filling(y)   # the filling ratio of the final state
+    extra = engine.finish()
+    if not engine.is_root:
+        if status:
+            raise SimulationFailure(t, int(bad), FAILURE_QUANTITY[status], "")
+        return None
     nip = len(setup.interface_probes)
     i_ip = 2 + nprobe
     i_m = i_ip + 2 * nip
@@ -251,9 +302,9 @@ def simulate(scene, progress=None) -> RunResult:
         p0=setup.p0, impact_number=setup.impact_number,
         scale=float(scene.data["scene"].get("scale", 1.0)),
         scaling_law=str(scene.data["scene"].get("scaling_law", "none")),
-        n_particles=engine.n, n_steps=nstep, wall_time_s=wall, compile_time_s=compile_time,
+        n_particles=setup.y.shape[1], n_steps=nstep, wall_time_s=wall, compile_time_s=compile_time,
         extra_attrs={"n_pairs": int(npairs), "integrator": num["integrator"],
-                     "riemann": num["riemann"], "code_version": __version__},
+                     "riemann": num["riemann"], "code_version": __version__, **extra},
     )
     if status:
         result.status = "failed"

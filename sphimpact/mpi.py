@@ -14,3 +14,18 @@ def mpi_comm():
     from mpi4py import MPI
     comm = MPI.COMM_WORLD
     return comm if comm.Get_size() > 1 else None
+
+
+RANK_ENV = ("PMI_RANK", "OMPI_COMM_WORLD_RANK", "PMIX_RANK", "SLURM_PROCID")
+
+
+def launcher_rank() -> int:
+    """This process's rank as the MPI launcher's environment gives it (0 without
+    a launcher), read without importing mpi4py."""
+    for k in RANK_ENV:
+        if k in os.environ:
+            try:
+                return int(os.environ[k])
+            except ValueError:
+                pass
+    return 0

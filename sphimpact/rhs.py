@@ -43,7 +43,7 @@ from .muscl import apply_correction, same_phase_sums_fluid, same_phase_sums_wall
 from .neighbours import (G_C, G_H, G_OMEGA, G_P, G_RHO, G_U, G_V0, G_X, VERLET_SKIN,
                          build_neighbour_state, dim_tag, empty_neighbour_state,
                          fluid_pair_geometry, verlet_check, wall_pair_geometry)
-from .shifting import kernel_sums, shifting_velocity
+from .shifting import kernel_sums, phase_speed_max, shifting_velocity
 from .threads import (reduce_particles, reduce_rows, same_phase_threaded, sums_threaded,
                       thread_buffers, thread_count)
 from .renormalisation import (invert_moments, moments_fluid, moments_wall,
@@ -124,13 +124,16 @@ def stepper(walls, renorm, muscl, interface, gravity, same_variant, riemann, shi
 
     @njit(cache=True)
     def kernel(mode, y, t, t_end, t_stop, dt_min, cfl, grav, rk_a, rk_b, phase, eos, wtab,
-               gvec, eta, probe_pts, iprobe, lo, hi, shift, nthr, buf, nstep, nl, ws, dy, dtag):
+               gvec, eta, probe_pts, iprobe, lo, hi, shift, umax, nthr, buf, nstep, nl, ws, dy, dtag):
         """MODE_ADVANCE: RK steps from t until t >= t_stop (the last step cut
         to land on t_end) or buf is full; after each step the probes and
         diagnostics go into column nstep of buf (rows: t, dt, record()).
-        MODE_RHS: dy = L(y) (t, buf, ... unused). dtag: an array of ndim d
+        MODE_RHS: dy = L(y) (t, buf, ... unused; nstep is the RK stage of the
+        evaluation: the kernel sums are computed at stage 0 only). dtag: an array of ndim d
         (neighbours.dim_tag), so that the kernel and its pair loops are
-        compiled for one dimension. shift: the shifting coefficient; nthr: the
+        compiled for one dimension. shift: the shifting coefficient; umax: the
+        largest speed per phase for it (empty: computed here from the state;
+        under MPI the all-rank maximum, decomposition.py); nthr: the
         threads of the threaded pair loops (numba.get_num_threads()).
         The filling ratio of the state at the start of each step goes into the
         last row of buf (column nstep before the step); in MODE_RHS into ws.
@@ -140,6 +143,8 @@ def stepper(walls, renorm, muscl, interface, gravity, same_variant, riemann, shi
         (rho, u, p, c, h, ball, bsame, grad, ks, ystage, col, fill, fillmin, v0s, sgrad,
          sflag, tbuf, tbm, tbg) = ws
         nphase = eos.shape[0]
+        uk = np.zeros(nphase)   # U_k of shifting (shifting.phase_speed_max)
+        nopden = np.zeros(0)    # record(): Shepard ratios, not partial sums
         k0 = np.int64(0)   # (a literal 0 would compile a second version of each callee)
         npairs = 0
         status = 0
@@ -215,14 +220,18 @@ def stepper(walls, renorm, muscl, interface, gravity, same_variant, riemann, shi
                                              pi, pj, rr, ee, ff, k_ws, dtag)
                 k_m = fluid_pair_geometry(cij, cb[3], cb[4], x, h, pi, pj, rr, ee, ff, k_w, dtag)
                 npairs = k_m
-                if s == 0:
+                if s == 0 and (mode == MODE_ADVANCE or nstep == 0):
                     fillmin[0] = kernel_sums(k_s, k_w, k_m, pi, pj, rr, h, omega, gs[G_H],
                                              gs[G_OMEGA], fill, dtag)
                     if mode == MODE_ADVANCE:
                         buf[buf.shape[0] - 1, nstep] = fillmin[0]
                 if SHIFTING:
+                    if umax.shape[0] == 0:
+                        phase_speed_max(u, phase, uk)
+                    else:
+                        uk[:] = umax
                     shifting_velocity(k_s, k_ws, k_w, k_m, pi, pj, rr, ee, ff, h, omega,
-                                      gs[G_H], gs[G_OMEGA], u, phase, nphase, shift, sgrad,
+                                      gs[G_H], gs[G_OMEGA], u, phase, uk, shift, sgrad,
                                       sflag, v0s, dtag)
                     v0 = v0s
                     if WALLS:   # the ghosts' transport velocity mirrors the shifted one
@@ -314,7 +323,8 @@ def stepper(walls, renorm, muscl, interface, gravity, same_variant, riemann, shi
             t += dt
             nstep += 1
             primitives(y, phase, eos, eta, rho, u, p, c, h)
-            status, bad = record(y, phase, eos, rho, p, h, grav, probe_pts, iprobe, lo, hi, col)
+            status, bad = record(y, phase, eos, rho, p, h, grav, probe_pts, iprobe, lo, hi, col,
+                                 nopden)
             buf[0, nstep] = t
             buf[1, nstep] = dt
             for r in range(col.shape[0]):
@@ -346,6 +356,7 @@ def rhs(y, phase, eos, walls, gvec, eta, sw, rho, u, p, c, h, dy, shift=2.0):
     nl = empty_neighbour_state(d, n)
     out = kernel(MODE_RHS, y, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, np.zeros((1, 1)), np.zeros(1),
                  phase, eos, walls, gvec, eta, np.zeros((0, d)), np.zeros((0, d)), np.zeros(d),
-                 np.zeros(d), shift, get_num_threads(), np.zeros((3, 1)), 0, nl, ws, dy,
+                 np.zeros(d), shift, np.zeros(0), get_num_threads(), np.zeros((3, 1)), 0, nl,
+                 ws, dy,
                  dim_tag(d))
     return int(out[4])

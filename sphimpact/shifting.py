@@ -62,9 +62,26 @@ def kernel_sums(k_s, k_w, k_m, pi, pj, rr, h, omega, gh, gomega, out, dtag):
 
 
 @njit(cache=True)
+def phase_speed_max(u, phase, umax):
+    """umax[k] = max |u_i| over the particles of phase k (U_k above)."""
+    d = u.shape[0]
+    umax[:] = 0.0
+    for i in range(u.shape[1]):
+        s2 = 0.0
+        for a in range(d):
+            s2 += u[a, i] * u[a, i]
+        if s2 > umax[phase[i]]:
+            umax[phase[i]] = s2
+    for q in range(umax.shape[0]):
+        umax[q] = np.sqrt(umax[q])
+
+
+@njit(cache=True)
 def shifting_velocity(k_s, k_ws, k_w, k_m, pi, pj, rr, ee, ff, h, omega, gh, gomega, u,
-                      phase, nphase, coef, grad, flag, v0, dtag):
-    """v0 = u + du (see above). grad (d, n) and flag (n,) are work arrays."""
+                      phase, umax, coef, grad, flag, v0, dtag):
+    """v0 = u + du (see above); umax: U_k per phase (``phase_speed_max``, over
+    every particle of the run: under MPI the maximum over all ranks). grad
+    (d, n) and flag (n,) are work arrays."""
     d = dtag.ndim
     n = u.shape[1]
     for i in range(n):
@@ -100,15 +117,6 @@ def shifting_velocity(k_s, k_ws, k_w, k_m, pi, pj, rr, ee, ff, h, omega, gh, gom
         fi = 1.0 + TENSILE_R * (w / wi) ** 4 if wi > 0.0 else 1.0
         for a in range(d):
             grad[a, i] += gomega[g] * fi * ff[k] * ee[a, k]
-    umax = np.zeros(nphase)
-    for i in range(n):
-        s2 = 0.0
-        for a in range(d):
-            s2 += u[a, i] * u[a, i]
-        if s2 > umax[phase[i]]:
-            umax[phase[i]] = s2
-    for q in range(nphase):
-        umax[q] = np.sqrt(umax[q])
     for i in range(n):
         for a in range(d):
             v0[a, i] = u[a, i]

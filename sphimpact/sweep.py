@@ -17,6 +17,11 @@ rank waits on another (an MPI one-sided counter would stall while its owner
 computes, as MPI gives no asynchronous progress by default). Results equal
 the serial ones (every run is deterministic and independent). Plain
 ``sphimpact sweep`` needs no launcher.
+
+Ranks per run: with ``ranks_per_run = K`` (``--ranks-per-run K``) the ranks
+form groups of K consecutive ranks (the last may be smaller); a group's first
+rank claims runs for the group, and each run is decomposed over the group's
+ranks (decomposition.py): fewer runs than ranks still use every rank.
 """
 from __future__ import annotations
 
@@ -81,18 +86,21 @@ def estimated_cost(run: Run) -> float:
     return n * steps
 
 
-def compute_run(out: Path, run: Run) -> str:
-    """Simulate one run and store it; returns its status."""
+def compute_run(out: Path, run: Run, comm=None) -> str:
+    """Simulate one run (over the ranks of ``comm`` if given) and store it
+    (from the group's first rank); returns its status."""
     from .engine import simulate
     from .store import write_run
     path = run_path(out, run)
     try:
-        result = simulate(run.scene)
+        result = simulate(run.scene, comm=comm)
     except SimulationFailure as exc:
-        write_run(exc.result, path)
-        print(f"sphimpact sweep: {run.name}: {exc}", file=sys.stderr)
+        if exc.result is not None:
+            write_run(exc.result, path)
+            print(f"sphimpact sweep: {run.name}: {exc}", file=sys.stderr)
         return "failed"
-    write_run(result, path)
+    if result is not None:
+        write_run(result, path)
     return "complete"
 
 
@@ -120,22 +128,46 @@ def _claim(out: Path, run: Run) -> bool:
     return True
 
 
-def _dynamic_schedule(comm, out: Path, order, work):
-    """Each rank walks the runs in ``order`` (most expensive first) and
-    computes those it claims first: dynamic load balancing with no rank
-    idling as a master and no reliance on MPI progress while ranks compute."""
+def _dynamic_schedule(comm, out: Path, order, work, group=None):
+    """Each rank (or each group of ranks, ``group`` its communicator) walks
+    the runs in ``order`` (most expensive first) and computes those it claims
+    first: dynamic load balancing with no rank idling as a master and no
+    reliance on MPI progress while ranks compute."""
     comm.Barrier()
     for run in order:
-        if _claim(out, run):
+        if group is None:
+            mine = _claim(out, run)
+        else:               # the group's first rank claims for the group
+            mine = group.bcast(_claim(out, run) if group.Get_rank() == 0 else None, root=0)
+        if mine:
             work(run)
     comm.Barrier()
 
 
+def select_runs(campaign: Campaign, only) -> list:
+    """The runs named in ``only`` (case names as `--dry-run` lists them; shell
+    wildcards allowed); every run when ``only`` is empty."""
+    from fnmatch import fnmatchcase
+    if not only:
+        return list(campaign.runs)
+    names = [r.name for r in campaign.runs]
+    for pat in only:
+        if not any(fnmatchcase(n, pat) for n in names):
+            raise InputError("--only", f"no run of campaign {campaign.name!r} is named {pat!r}; "
+                                       f"its runs are {', '.join(names)}")
+    return [r for r in campaign.runs if any(fnmatchcase(r.name, pat) for pat in only)]
+
+
 def sweep(campaign: Campaign, out, force: bool = False, progress: bool = True,
-          comm=None) -> pd.DataFrame:
-    """Run every pending run of the campaign into ``out``; returns the index."""
+          comm=None, ranks_per_run: int = 1, only=()) -> pd.DataFrame:
+    """Run every pending run of the campaign into ``out`` (only those named in
+    ``only``, if given: see ``select_runs``); returns the index of every run.
+    ``ranks_per_run``: ranks that share (decompose) each run, under MPI."""
     out = Path(out)
     rank = comm.Get_rank() if comm is not None else 0
+    group = None
+    if comm is not None and ranks_per_run > 1:
+        group = comm.Split(rank // ranks_per_run, rank)
     # every rank checks (same file system, same verdict) before the first
     # collective: a bad --out then stops all ranks, instead of rank 0 exiting
     # while the others wait in the barrier below forever
@@ -144,8 +176,9 @@ def sweep(campaign: Campaign, out, force: bool = False, progress: bool = True,
         _clean_stale(out)
     if comm is not None:
         comm.Barrier()
-    states = {r.run_id: run_state(out, r) for r in campaign.runs}
-    todo = [r for r in campaign.runs if force or states[r.run_id] == "pending"]
+    chosen = select_runs(campaign, only)
+    states = {r.run_id: run_state(out, r) for r in chosen}
+    todo = [r for r in chosen if force or states[r.run_id] == "pending"]
     # unique by run id (two identical cases are one run), most expensive first
     uniq = {}
     for r in todo:
@@ -154,8 +187,11 @@ def sweep(campaign: Campaign, out, force: bool = False, progress: bool = True,
 
     def work(run):
         t0 = time.perf_counter()
-        status = compute_run(out, run)
-        if comm is not None:
+        status = compute_run(out, run, group)
+        if group is not None and group.Get_rank() == 0:
+            print(f"ranks {rank}-{rank + group.Get_size() - 1}: {run.name} {status} "
+                  f"({time.perf_counter() - t0:.1f} s)", file=sys.stderr, flush=True)
+        elif comm is not None and group is None:
             print(f"rank {rank}: {run.name} {status} ({time.perf_counter() - t0:.1f} s)",
                   file=sys.stderr, flush=True)
         return status
@@ -175,7 +211,7 @@ def sweep(campaign: Campaign, out, force: bool = False, progress: bool = True,
             bar.close()
     else:
         try:
-            _dynamic_schedule(comm, out, order, work)
+            _dynamic_schedule(comm, out, order, work, group)
         except Exception as exc:  # a rank that fails takes the sweep down, cleanly
             print(f"sphimpact sweep: rank {rank} failed: {exc}; aborting "
                   "(rerun the same command to resume)", file=sys.stderr, flush=True)

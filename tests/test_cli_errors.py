@@ -196,7 +196,7 @@ def fake_backend(monkeypatch):
     """Replace sphimpact.engine / sphimpact.store; record what the CLI does."""
     calls = {"simulate": [], "write": [], "behaviour": "ok"}
 
-    def simulate(scene, progress=None):
+    def simulate(scene, progress=None, comm=None):
         calls["simulate"].append(scene)
         t_end = scene.get("numerics.t_end")
         if progress is not None:

@@ -59,7 +59,7 @@ MPI_SCRIPT = textwrap.dedent("""
                    "defaults": {"numerics.dx": 0.5, "numerics.t_end": 0.2},
                    "case": [{"name": f"C{k}", "set": {"phases.gas.rho0": 1.0 + k}} for k in range(4)]})
     if MPI.COMM_WORLD.Get_rank() == 1 and sys.argv[2] == "fail":
-        def boom(out, run):
+        def boom(out, run, comm=None):
             raise RuntimeError("injected fault in " + run.name)
         sw.compute_run = boom
     sw.sweep(camp, sys.argv[1], progress=False, comm=sw.mpi_comm())
@@ -86,19 +86,3 @@ def test_mpi_rank_failure_aborts_and_rerun_resumes(tmp_path):
     files = list((out / "runs").glob("*.nc"))
     assert len(files) == 4 and all(is_complete(f) for f in files)
     assert not list((out / "runs").glob(".*"))   # no stale claims or temporaries
-
-
-@pytest.mark.skipif(shutil.which("mpiexec", path=os.path.dirname(sys.executable)) is None
-                    and shutil.which("mpiexec") is None, reason="no mpiexec")
-def test_run_on_several_ranks_is_refused(tmp_path):
-    """One run is not decomposed over ranks: N copies writing one file would be
-    wrong, so `mpiexec -n 2 sphimpact run` stops before computing (exit 2, one
-    line, nothing written)."""
-    mpiexec = shutil.which("mpiexec", path=os.path.dirname(sys.executable)) or shutil.which("mpiexec")
-    res = subprocess.run([mpiexec, "-n", "2", sys.executable, "-m", "sphimpact", "run",
-                          "falling_patch_2d", "-q", "-o", str(tmp_path / "x.nc")],
-                         env=ENV, capture_output=True, text=True, timeout=300)
-    assert res.returncode == 2, res.stderr
-    lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
-    assert len(lines) == 1 and "not decomposed over MPI ranks" in lines[0], res.stderr
-    assert list(tmp_path.iterdir()) == []

@@ -28,7 +28,7 @@ import sphimpact.sweep as sweep_mod
 from sphimpact import analysis
 from sphimpact.campaign import load_campaign
 from sphimpact.cli import cli as sphimpact_cli
-from sphimpact.errors import SimulationFailure
+from sphimpact.errors import InputError, SimulationFailure
 from sphimpact.store import is_complete, read_run
 from sphimpact.sweep import run_path, sweep
 
@@ -200,7 +200,7 @@ def test_second_sweep_computes_nothing(tiny, serial, monkeypatch):
     out, index, _ = serial
     before = stamps(out)
 
-    def no_compute(out, run):
+    def no_compute(out, run, comm=None):
         raise AssertionError(f"{run.name} recomputed")
 
     monkeypatch.setattr(sweep_mod, "compute_run", no_compute)
@@ -245,7 +245,7 @@ def test_truncated_run_is_recomputed_and_stale_files_removed(tiny, serial, tmp_p
     computed = []
     real = sweep_mod.compute_run
     monkeypatch.setattr(sweep_mod, "compute_run",
-                        lambda o, run: computed.append(run.name) or real(o, run))
+                        lambda o, run, comm=None: computed.append(run.name) or real(o, run))
     index = sweep(camp, out, progress=False)
     assert computed == [camp.runs[1].name], "only the truncated run is recomputed"
     assert is_complete(victim) and victim.stat().st_size > size // 2
@@ -257,6 +257,20 @@ def test_truncated_run_is_recomputed_and_stale_files_removed(tiny, serial, tmp_p
     assert (index["status"] == "complete").all()
     pd.testing.assert_frame_equal(index.drop(columns=COST_COLUMNS),
                                   serial[1].drop(columns=COST_COLUMNS))
+
+
+def test_only_runs_the_named_cases(tiny, serial, tmp_path):
+    path, camp = tiny
+    out = tmp_path / "only"
+    index = sweep(camp, out, progress=False, only=["A1", "A4*"]).set_index("case")
+    done = sorted(index.index[index["status"] == "complete"])
+    assert done == ["A1", "A4", "A4_cfs"]
+    assert sorted(index.index[index["status"] == "pending"]) == ["A1_cfs", "A2", "A2_cfs"]
+    assert len(list((out / "runs").glob("*.nc"))) == 3
+    with pytest.raises(InputError, match="--only"):
+        sweep(camp, out, progress=False, only=["B7"])
+    proc = cli("sweep", str(path), "--out", str(out), "--only", "B7", cwd=tmp_path)
+    assert proc.returncode == 2 and "--only" in proc.stderr and "A1, A2" in proc.stderr
 
 
 def test_dry_run_shows_the_state_of_an_existing_sweep(tiny, serial, tmp_path):
@@ -367,6 +381,28 @@ def test_mpi_sweep_equals_serial(tiny, serial, mpiexec, tmp_path):
     a = pd.read_csv(serial_out / "index.csv").drop(columns=COST_COLUMNS)
     b = pd.read_csv(out / "index.csv").drop(columns=COST_COLUMNS)
     pd.testing.assert_frame_equal(a, b)
+
+
+def test_mpi_sweep_with_ranks_per_run_decomposes_each_run(tiny, serial, mpiexec, tmp_path):
+    """--ranks-per-run 2 on 2 ranks: one group computes every run, each run
+    decomposed over both ranks; equal to the serial runs up to summation
+    order (tolerances as in test_decomposition.py)."""
+    path, camp = tiny
+    out = tmp_path / "rpr"
+    proc = cli("sweep", str(path), "--out", str(out), "-q", "--ranks-per-run", "2", cwd=tmp_path,
+               launcher=(mpiexec, "-n", "2"))
+    assert proc.returncode == 0, proc.stderr
+    done = re.findall(r"^ranks 0-1: (\S+) (\w+) \(", proc.stderr, flags=re.M)
+    assert sorted(c for c, _ in done) == sorted(TINY_CASES), proc.stderr
+    assert all(status == "complete" for _, status in done)
+    serial_out = serial[0]
+    for run in camp.runs:
+        with read_run(run_path(serial_out, run)) as a, read_run(run_path(out, run)) as b:
+            assert int(b.attrs["mpi_ranks"]) == 2
+            assert a.sizes["time"] == b.sizes["time"], run.name
+            ref = a["probe_pressure"].values
+            assert np.abs(b["probe_pressure"].values - ref).max() < 1e-11 * np.abs(ref).max()
+    assert {p.name for p in (out / "runs").iterdir()} == {f"{r.run_id}.nc" for r in camp.runs}
 
 
 def test_mpi_sweep_with_bad_out_stops_every_rank(tiny, mpiexec, tmp_path):
@@ -495,7 +531,7 @@ def test_simulation_failure_of_one_case_is_recorded(tiny, serial, tmp_path, monk
     _, camp = tiny
     real = sphimpact.engine.simulate
 
-    def flaky(scene, progress=None):
+    def flaky(scene, progress=None, comm=None):
         result = real(scene, progress)
         if scene.name == "A2_cfs":
             result.status = "failed"
