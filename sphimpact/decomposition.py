@@ -94,16 +94,23 @@ def halo_lists(coord, cuts, width, rank):
     return out
 
 
-def _alltoallv(comm, rows, per_rank):
-    """Send rows[:, per_rank[r]] to each rank r; returns what is received,
-    (nrow, n_received) in rank order."""
-    from mpi4py import MPI
-    nrow = rows.shape[0]
+def exchange_plan(comm, per_rank):
+    """What ``alltoallv`` needs to send rows[:, per_rank[r]] to each rank r:
+    (indices in rank order, send counts, receive counts), one Alltoall."""
     idx = np.concatenate(per_rank) if per_rank else np.zeros(0, np.int64)
-    send = np.ascontiguousarray(rows[:, idx].T)
     scount = np.array([len(x) for x in per_rank], np.int64)
     rcount = np.empty_like(scount)
     comm.Alltoall(scount, rcount)
+    return idx, scount, rcount
+
+
+def alltoallv(comm, rows, plan):
+    """Send the planned columns of rows (exchange_plan) to their ranks;
+    returns what is received, (nrow, n_received) in rank order."""
+    from mpi4py import MPI
+    idx, scount, rcount = plan
+    nrow = rows.shape[0]
+    send = np.ascontiguousarray(rows[:, idx].T)
     recv = np.empty((int(rcount.sum()), nrow))
     sdisp = np.concatenate(([0], np.cumsum(scount)[:-1]))
     rdisp = np.concatenate(([0], np.cumsum(rcount)[:-1]))
@@ -154,7 +161,8 @@ class DecomposedEngine:
         # migration: every particle to the owner of its slab
         owner = slab_owner(coord, cuts)
         rows = self._rows(y_own, v0_own, phase_own, gid_own)
-        got = _alltoallv(comm, rows, [np.nonzero(owner == r)[0] for r in range(self.size)])
+        got = alltoallv(comm, rows, exchange_plan(
+            comm, [np.nonzero(owner == r)[0] for r in range(self.size)]))
         order = np.argsort(got[-1], kind="stable")        # owned rows by particle id
         got = got[:, order]
         self.n_own = no = got.shape[1]
@@ -164,8 +172,8 @@ class DecomposedEngine:
         self.h_cap = (1.0 + H_GROWTH) * hmax
         self.skin = SKIN * hmax
         self.width = 2.0 * SUPPORT * self.h_cap + self.skin
-        self.send = halo_lists(got[a], cuts, self.width, self.rank)
-        halo = _alltoallv(comm, got, self.send)
+        self.halo_plan = exchange_plan(comm, halo_lists(got[a], cuts, self.width, self.rank))
+        halo = alltoallv(comm, got, self.halo_plan)
         loc = np.hstack((got, halo))
         self.y = np.ascontiguousarray(loc[:nr])
         self.gid = loc[-1].astype(np.int64)
@@ -187,7 +195,7 @@ class DecomposedEngine:
 
     def _exchange(self, y):
         """Halo rows of y from their owners (the lists of the decomposition)."""
-        y[:, self.n_own:] = _alltoallv(self.comm, y, self.send)
+        y[:, self.n_own:] = alltoallv(self.comm, y, self.halo_plan)
 
     # ---------------- the driver's interface ----------------
     def start(self, y0):
@@ -250,7 +258,10 @@ class DecomposedEngine:
         return 0, -1
 
     def _stage(self, ys, out, s):
-        """out = L(ys) on this rank's particles (owned rows exact); s: RK stage."""
+        """out = L(ys) on this rank's particles (owned rows exact); s: RK stage.
+        Returns False on every rank when a compiled kernel met a degenerate
+        state on any rank (as engine.Engine.advance: an unstable run; no rank
+        is left waiting in a collective)."""
         from mpi4py import MPI
         e = self.eng
         umax = None
@@ -259,8 +270,13 @@ class DecomposedEngine:
             umax = np.zeros(self.setup.eos.shape[0])
             phase_speed_max(e.u, e.phase, umax)
             self.comm.Allreduce(MPI.IN_PLACE, umax, MPI.MAX)
-        res = e._call(MODE_RHS, ys, 0.0, 0.0, 0.0, 0.0, e._nobuf, s, out, umax)
-        self.n_pairs = int(res[4])
+        ok = 1
+        try:
+            res = e._call(MODE_RHS, ys, 0.0, 0.0, 0.0, 0.0, e._nobuf, s, out, umax)
+            self.n_pairs = int(res[4])
+        except (ZeroDivisionError, ValueError, IndexError, FloatingPointError):
+            ok = 0
+        return self.comm.allreduce(ok, MPI.MIN) == 1
 
     def _filling(self):
         from mpi4py import MPI
@@ -312,9 +328,13 @@ class DecomposedEngine:
                     stage_state(self.y, ks, self.eng.rk_a, s, dt, ystage)
                     self._exchange(ystage)
                     ys = ystage
-                self._stage(ys, ks[s], s)
+                if not self._stage(ys, ks[s], s):
+                    status = NON_FINITE
+                    break
                 if s == 0:
                     buf[buf.shape[0] - 1, nstep] = self._filling()
+            if status:
+                break
             rk_update(self.y, ks, self.eng.rk_b, dt)
             self._exchange(self.y)
             t += dt

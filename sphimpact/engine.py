@@ -8,6 +8,11 @@ The Engine decides which effects are active (scene.implied_effects, minus
 which compile into the stepper of that effect set; the stepper runs until the
 next snapshot, then Python stores it. The Engine keeps the work arrays and
 the Verlet neighbour list between calls.
+
+``simulate`` drives an engine through a small interface (start, dt, record,
+warm_up, advance, snapshot, final_filling, finish): the Engine here for one
+process, decomposition.DecomposedEngine for one run over several MPI ranks
+(the same stage code on each rank's slab and halo).
 """
 from __future__ import annotations
 

@@ -207,3 +207,25 @@ def test_ranks_per_run_needs_the_ranks(tmp_path):
     lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
     assert len(lines) == 1 and "--ranks-per-run" in lines[0] and "mpiexec" in lines[0]
     assert list(tmp_path.iterdir()) == []
+
+
+def test_unstable_run_on_ranks_fails_as_the_serial_one(mpiexec, tmp_path):
+    """A particle escaping the tube (shock tube with right.u = 500 m/s): every
+    rank stops at the same step, rank 0 writes the partial result and says
+    why in one line, exit 3; the failure is the serial one (same time, same
+    particle id)."""
+    from sphimpact.errors import SimulationFailure
+    sets = ["numerics.dx=0.02", "right.u=500.0"]
+    with pytest.raises(SimulationFailure) as serial:
+        simulate(load_scene("shock_tube_1d", sets))
+    out = tmp_path / "esc.nc"
+    res = subprocess.run([mpiexec, "-n", "2", sys.executable, "-m", "sphimpact", "run",
+                          "shock_tube_1d", "-q", "-o", str(out)] +
+                         [a for s in sets for a in ("--set", s)], env=_env(), cwd=tmp_path,
+                         capture_output=True, text=True, timeout=600)
+    assert res.returncode == 3, res.stderr
+    lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error: simulation failed:"), res.stderr
+    with read_run(out) as ds:
+        assert ds.attrs["status"] == "failed"
+        assert ds.attrs["failure"] == serial.value.result.failure
