@@ -8,7 +8,7 @@ References and tolerances:
   largest value (sums of ~30 terms of similar size; observed ~1e-15). With a
   halo one support wide instead of two the MUSCL gradients and correction
   matrices of the halo particles are incomplete and the owned derivatives
-  differ at O(1) of the round-off bound: asserted > 1e-8 (observed ~1e-2), so
+  differ far beyond round-off: asserted > 1e-8 (observed 7e-2), so
   the test can fail.
 * decomposed run against the serial one (mpiexec -n 2 and 3, subprocesses):
   the same steps (same dt: the all-rank minimum of the same values), states
