@@ -19,13 +19,14 @@ particles. Run it on an otherwise idle machine: the ranks busy-wait in MPI.
 import argparse
 import json
 import os
-import shutil
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from sphimpact.mpi import mpiexec_path
 
 RUN = r"""
 import json, resource, sys
@@ -48,16 +49,11 @@ if r is not None:
 """
 
 
-def _mpiexec():
-    cand = Path(sys.executable).parent / "mpiexec"
-    return str(cand) if cand.exists() else shutil.which("mpiexec")
-
-
 def run(overrides, ranks, threads, trace):
     env = dict(os.environ, NUMBA_NUM_THREADS=str(threads))
     cmd = [sys.executable, "-c", RUN, json.dumps(overrides), str(trace)]
     if ranks > 1:
-        cmd = [_mpiexec(), "-n", str(ranks)] + cmd
+        cmd = [mpiexec_path(), "-n", str(ranks)] + cmd
     out = subprocess.run(cmd, env=env, capture_output=True, text=True, check=True).stdout
     return json.loads(out.strip().splitlines()[-1])
 

@@ -404,7 +404,7 @@ def sweep(campaign: str, out: str | None, dry_run: bool, force: bool, quiet: boo
                                             "or drop --ranks-per-run")
     if comm is None or comm.Get_rank() == 0:
         check_output_dir(out_dir)
-    _set_threads(threads if threads or comm is None or comm.Get_size() == 1 else 1)
+    _set_threads(threads if threads or comm is None else 1)   # (mpi_comm: None on one rank)
     t0 = time.perf_counter()
     index = run_sweep(camp, out_dir, force=force, progress=not quiet, comm=comm,
                       ranks_per_run=ranks_per_run, only=only)

@@ -47,7 +47,7 @@ from .diagnostics import DT_COLLAPSE, NON_FINITE, record
 from .engine import Engine, snapshot_fields
 from .integrator import rk_update, stage_state, time_step
 from .kernels import SUPPORT
-from .rhs import MODE_RHS, SW_SHIFTING, WS_V0
+from .rhs import MODE_RHS, SW_SHIFTING, WS_FILL, WS_KS, WS_V0, WS_YSTAGE
 from .shifting import phase_speed_max
 
 # Halo margins, in units of h_max at the decomposition: the skin (largest
@@ -55,9 +55,6 @@ from .shifting import phase_speed_max
 SKIN = 1.0
 H_GROWTH = 0.05
 HISTOGRAM_BINS = 4096
-
-# Slots of the stepper workspace used by the driver (rhs.workspace).
-_WS_KS, _WS_YSTAGE, _WS_FILL = 8, 9, 11
 
 
 def slab_cuts(coord_hist, lo, hi, n_ranks):
@@ -146,8 +143,9 @@ class DecomposedEngine:
         """The rows a particle carries when it migrates."""
         return np.vstack((y, v0, phase[None, :].astype(float), gid[None, :].astype(float)))
 
-    def _decompose(self, y_own, v0_own, phase_own, gid_own):
-        """New slabs, owners and halos from this rank's owned particles."""
+    def _decompose(self, y_own, v0_own, phase_own, gid_own, h_own):
+        """New slabs, owners and halos from this rank's owned particles
+        (h_own: their smoothing lengths, for the halo width)."""
         from mpi4py import MPI
         comm, d, a = self.comm, self.d, self.axis
         nr = 2 * d + 2
@@ -166,9 +164,8 @@ class DecomposedEngine:
         order = np.argsort(got[-1], kind="stable")        # owned rows by particle id
         got = got[:, order]
         self.n_own = no = got.shape[1]
-        # halo width from h_max now (``primitives``: h = eta omega^(1/d))
-        h_own = self.eng.eta * got[d] ** (1.0 / d)
-        hmax = comm.allreduce(float(h_own.max()) if no else 0.0, MPI.MAX)
+        # halo width from h_max now (all ranks: the same before and after migration)
+        hmax = comm.allreduce(float(h_own.max()) if h_own.size else 0.0, MPI.MAX)
         self.h_cap = (1.0 + H_GROWTH) * hmax
         self.skin = SKIN * hmax
         self.width = 2.0 * SUPPORT * self.h_cap + self.skin
@@ -182,6 +179,7 @@ class DecomposedEngine:
         if self.shifting:
             self.eng.ws[WS_V0][:, :no] = loc[nr:nr + d, :no]
         self.x_ref = self.y[:d, :no].copy()
+        self.eng.primitives(self.y)       # of the new arrays (the driver reads them)
         self.n_decompositions += 1
         self.halo_max = max(self.halo_max, self.y.shape[1] - no)
 
@@ -189,9 +187,9 @@ class DecomposedEngine:
         return self.eng.ws[WS_V0] if self.shifting else self.eng.u
 
     def _redecompose(self):
-        no = self.n_own
-        self.eng.primitives(self.y)
-        self._decompose(self.y[:, :no], self._v0()[:, :no], self.eng.phase[:no], self.gid[:no])
+        """Migration; the primitives of self.y are current."""
+        no, e = self.n_own, self.eng
+        self._decompose(self.y[:, :no], self._v0()[:, :no], e.phase[:no], self.gid[:no], e.h[:no])
 
     def _exchange(self, y):
         """Halo rows of y from their owners (the lists of the decomposition)."""
@@ -208,16 +206,22 @@ class DecomposedEngine:
         sl = np.array_split(np.argsort(y0[a], kind="stable"), self.size)[self.rank]
         sl.sort()
         v0 = np.zeros((d, sl.size))   # the stepper's initial transport velocity
-        self._decompose(y0[:, sl], v0, self.setup.phase[sl], gid[sl])
+        mine = y0[:, sl]
+        h = snapshot_fields(mine, self.setup.phase[sl], self.setup.eos, self.eng.eta)["h"]
+        self._decompose(mine, v0, self.setup.phase[sl], gid[sl], h)
         return self.y
+
+    def _owned_dt(self, v0):
+        """This rank's time step (integrator.time_step over the owned particles,
+        primitives current, transport velocity v0)."""
+        e, no = self.eng, self.n_own
+        return time_step(e.h[:no], e.c[:no], np.ascontiguousarray(e.u[:, :no]),
+                         np.ascontiguousarray(v0[:, :no]), e.cfl, e.grav)
 
     def dt(self, y=None):
         from mpi4py import MPI
-        e, no = self.eng, self.n_own
-        e.primitives(self.y)
-        loc = time_step(e.h[:no], e.c[:no], np.ascontiguousarray(e.u[:, :no]),
-                        np.ascontiguousarray(e.u[:, :no]), e.cfl, e.grav)
-        return self.comm.allreduce(loc, MPI.MIN)
+        self.eng.primitives(self.y)
+        return self.comm.allreduce(self._owned_dt(self.eng.u), MPI.MIN)
 
     def record(self, y, col):
         """col = the all-rank probes and diagnostics of the current state;
@@ -280,11 +284,11 @@ class DecomposedEngine:
 
     def _filling(self):
         from mpi4py import MPI
-        fill = self.eng.ws[_WS_FILL][:self.n_own]
+        fill = self.eng.ws[WS_FILL][:self.n_own]
         return self.comm.allreduce(float(fill.min()) if fill.size else np.inf, MPI.MIN)
 
     def warm_up(self, y, t_end, buf):
-        ks = self.eng.ws[_WS_KS]
+        ks = self.eng.ws[WS_KS]
         self._stage(self.y, ks[0], 0)
 
     def advance(self, y, t, t_end, t_stop, dt_min, buf, nstep):
@@ -297,15 +301,12 @@ class DecomposedEngine:
         status, bad = 0, -1
         nstage = self.eng.rk_b.shape[0]
         col = np.empty(self.n_col - 3)
+        self.eng.primitives(self.y)   # then kept current by record() and _decompose()
         while t < t_stop and t < t_end * (1.0 - 1e-12) and nstep + 1 < cap:
             e, no, d = self.eng, self.n_own, self.d
             # the decomposition is kept while displacements < skin/2, h < h_cap
-            e.primitives(self.y)
             disp = np.sqrt(((self.y[:d, :no] - self.x_ref) ** 2).sum(axis=0)).max() if no else 0.0
-            v0 = self._v0()
-            loc = np.array([disp, e.h[:no].max() if no else 0.0,
-                            -time_step(e.h[:no], e.c[:no], np.ascontiguousarray(e.u[:, :no]),
-                                       np.ascontiguousarray(v0[:, :no]), e.cfl, e.grav), 0.0])
+            loc = np.array([disp, e.h[:no].max() if no else 0.0, -self._owned_dt(self._v0()), 0.0])
             loc[3] = 0.0 if np.all(np.isfinite(loc)) else 1.0   # (MPI's max of NaN: unspecified)
             comm.Allreduce(MPI.IN_PLACE, loc, MPI.MAX)
             if loc[3] > 0.0:
@@ -321,7 +322,7 @@ class DecomposedEngine:
             if t + dt > t_end:
                 dt = t_end - t
             ws = self.eng.ws
-            ks, ystage = ws[_WS_KS], ws[_WS_YSTAGE]
+            ks, ystage = ws[WS_KS], ws[WS_YSTAGE]
             for s in range(nstage):
                 ys = self.y
                 if s > 0:
@@ -339,7 +340,7 @@ class DecomposedEngine:
             self._exchange(self.y)
             t += dt
             nstep += 1
-            status, bad = self.record(self.y, col)
+            status, bad = self.record(self.y, col)      # (the primitives of the new y)
             buf[0, nstep] = t
             buf[1, nstep] = dt
             buf[2:-1, nstep] = col
@@ -360,7 +361,7 @@ class DecomposedEngine:
         return snapshot_fields(yy, self.setup.phase, self.setup.eos, self.eng.eta)
 
     def final_filling(self, y):
-        self._stage(self.y, self.eng.ws[_WS_KS][0], 0)
+        self._stage(self.y, self.eng.ws[WS_KS][0], 0)
         return self._filling()
 
     def finish(self):

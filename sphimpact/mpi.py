@@ -29,3 +29,13 @@ def launcher_rank() -> int:
             except ValueError:
                 pass
     return 0
+
+
+def mpiexec_path():
+    """The mpiexec beside this Python (the mpich wheel's, in the virtualenv's
+    bin/), else the first on PATH; None if there is none."""
+    import shutil
+    import sys
+    from pathlib import Path
+    cand = Path(sys.executable).parent / "mpiexec"
+    return str(cand) if cand.exists() else shutil.which("mpiexec")

@@ -58,9 +58,10 @@ N_SWITCHES = 8
 
 MODE_ADVANCE, MODE_RHS = 0, 1
 
-# Slots of the workspace tuple read outside the stepper (Engine): the minimum
-# kernel sum of the last evaluation, and the shifted transport velocity.
-WS_FILLMIN, WS_V0 = 12, 13
+# Slots of the workspace tuple used outside the stepper (Engine, the MPI driver
+# of decomposition.py): the RK stage derivatives and stage state, the kernel
+# sums and their minimum of the last evaluation, the shifted transport velocity.
+WS_KS, WS_YSTAGE, WS_FILL, WS_FILLMIN, WS_V0 = 8, 9, 11, 12, 13
 
 
 @njit(cache=True)

@@ -188,11 +188,10 @@ def sweep(campaign: Campaign, out, force: bool = False, progress: bool = True,
     def work(run):
         t0 = time.perf_counter()
         status = compute_run(out, run, group)
-        if group is not None and group.Get_rank() == 0:
-            print(f"ranks {rank}-{rank + group.Get_size() - 1}: {run.name} {status} "
-                  f"({time.perf_counter() - t0:.1f} s)", file=sys.stderr, flush=True)
-        elif comm is not None and group is None:
-            print(f"rank {rank}: {run.name} {status} ({time.perf_counter() - t0:.1f} s)",
+        if comm is not None and (group is None or group.Get_rank() == 0):
+            who = f"rank {rank}" if group is None else \
+                f"ranks {rank}-{rank + group.Get_size() - 1}"
+            print(f"{who}: {run.name} {status} ({time.perf_counter() - t0:.1f} s)",
                   file=sys.stderr, flush=True)
         return status
 

@@ -22,8 +22,6 @@ References and tolerances:
 """
 from __future__ import annotations
 
-import os
-import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -39,7 +37,6 @@ from sphimpact.scene import load_scene
 from sphimpact.setups import build
 from sphimpact.shifting import phase_speed_max
 from sphimpact.store import read_run
-from sphimpact.sweep import MPI_ENV
 
 REPO = Path(__file__).resolve().parents[1]
 
@@ -124,31 +121,10 @@ def test_owned_derivatives_need_a_two_support_halo(layers, exact):
 
 # ------------------------------------------------------------- decomposed runs
 
-def _mpiexec():
-    cand = Path(sys.executable).parent / "mpiexec"
-    return str(cand) if cand.exists() else shutil.which("mpiexec")
-
-
-def _env():
-    env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join([str(REPO)] + [p for p in [env.get("PYTHONPATH")] if p])
-    for k in MPI_ENV:
-        env.pop(k, None)
-    return env
-
-
-@pytest.fixture(scope="module")
-def mpiexec():
-    exe = _mpiexec()
-    if exe is None:
-        pytest.skip("mpiexec not found (next to the Python executable or on PATH)")
-    return exe
-
-
-def _run_on_ranks(mpiexec, n, args, tmp_path):
+def _run_on_ranks(mpiexec, env, n, args, tmp_path):
     out = tmp_path / f"ranks{n}.nc"
     res = subprocess.run([mpiexec, "-n", str(n), sys.executable, "-m", "sphimpact", "run",
-                          *args, "-o", str(out)], env=_env(), cwd=tmp_path,
+                          *args, "-o", str(out)], env=env, cwd=tmp_path,
                          capture_output=True, text=True, timeout=900)
     assert res.returncode == 0, res.stderr
     assert "Traceback" not in res.stderr
@@ -164,10 +140,10 @@ def _rel(a, b):
 
 
 @pytest.mark.parametrize("ranks", [2, 3])
-def test_1d_run_on_ranks_equals_serial(mpiexec, ranks, tmp_path):
+def test_1d_run_on_ranks_equals_serial(mpiexec, clean_env, ranks, tmp_path):
     args = ["--set", "numerics.t_end=0.3"]
     ref = simulate(load_scene(None, args[1:2]))
-    with _run_on_ranks(mpiexec, ranks, args, tmp_path) as ds:
+    with _run_on_ranks(mpiexec, clean_env, ranks, args, tmp_path) as ds:
         assert int(ds.attrs["mpi_ranks"]) == ranks
         assert int(ds.attrs["n_decompositions"]) > 1      # particles migrated
         assert int(ds.attrs["n_steps"]) == ref.n_steps
@@ -181,11 +157,11 @@ def test_1d_run_on_ranks_equals_serial(mpiexec, ranks, tmp_path):
         assert _rel(ds["p"], ref.snapshots["p"]) < 1e-9
 
 
-def test_2d_patch_on_two_ranks_equals_serial(mpiexec, tmp_path):
+def test_2d_patch_on_two_ranks_equals_serial(mpiexec, clean_env, tmp_path):
     sets = ["numerics.dx=0.25", "numerics.t_end=0.05", "output.snapshot_every=0.025"]
     ref = simulate(load_scene("falling_patch_2d", sets))
     args = ["falling_patch_2d"] + [a for s in sets for a in ("--set", s)]
-    with _run_on_ranks(mpiexec, 2, args, tmp_path) as ds:
+    with _run_on_ranks(mpiexec, clean_env, 2, args, tmp_path) as ds:
         assert ds.attrs["decomposition"] == "slabs along axis 1"   # the tank's long side
         assert int(ds.attrs["halo_particles_max"]) > 0
         assert int(ds.attrs["n_steps"]) == ref.n_steps
@@ -198,10 +174,10 @@ def test_2d_patch_on_two_ranks_equals_serial(mpiexec, tmp_path):
             assert _rel(ds[name], ref.snapshots[name]) < 1e-10, name
 
 
-def test_ranks_per_run_needs_the_ranks(tmp_path):
+def test_ranks_per_run_needs_the_ranks(clean_env, tmp_path):
     res = subprocess.run([sys.executable, "-m", "sphimpact", "sweep",
                           str(REPO / "campaigns" / "table2.toml"), "--ranks-per-run", "2",
-                          "--out", str(tmp_path / "sw")], env=_env(), cwd=tmp_path,
+                          "--out", str(tmp_path / "sw")], env=clean_env, cwd=tmp_path,
                          capture_output=True, text=True, timeout=120)
     assert res.returncode == 2
     lines = [ln for ln in res.stderr.splitlines() if ln.strip()]
@@ -209,7 +185,7 @@ def test_ranks_per_run_needs_the_ranks(tmp_path):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_unstable_run_on_ranks_fails_as_the_serial_one(mpiexec, tmp_path):
+def test_unstable_run_on_ranks_fails_as_the_serial_one(mpiexec, clean_env, tmp_path):
     """A particle escaping the tube (shock tube with right.u = 500 m/s): every
     rank stops at the same step, rank 0 writes the partial result and says
     why in one line, exit 3; the failure is the serial one (same time, same
@@ -221,7 +197,7 @@ def test_unstable_run_on_ranks_fails_as_the_serial_one(mpiexec, tmp_path):
     out = tmp_path / "esc.nc"
     res = subprocess.run([mpiexec, "-n", "2", sys.executable, "-m", "sphimpact", "run",
                           "shock_tube_1d", "-q", "-o", str(out)] +
-                         [a for s in sets for a in ("--set", s)], env=_env(), cwd=tmp_path,
+                         [a for s in sets for a in ("--set", s)], env=clean_env, cwd=tmp_path,
                          capture_output=True, text=True, timeout=600)
     assert res.returncode == 3, res.stderr
     lines = [ln for ln in res.stderr.splitlines() if ln.strip()]

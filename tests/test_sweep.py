@@ -337,26 +337,6 @@ def test_sigkill_mid_sweep_leaves_no_corrupt_run_and_resumes(serial, tmp_path):
 
 # -- MPI --------------------------------------------------------------------------
 
-def _mpiexec() -> str | None:
-    cand = Path(sys.executable).parent / "mpiexec"
-    return str(cand) if cand.exists() else shutil.which("mpiexec")
-
-
-@pytest.fixture(scope="module")
-def mpiexec(tmp_path_factory):
-    exe = _mpiexec()
-    if exe is None:
-        pytest.skip("mpiexec not found (next to the Python executable or on PATH)")
-    probe = subprocess.run([exe, "-n", "2", sys.executable, "-c",
-                            "from mpi4py import MPI; assert MPI.COMM_WORLD.Get_size() == 2"],
-                           capture_output=True, text=True, timeout=120, env=_env(),
-                           cwd=tmp_path_factory.mktemp("mpiprobe"))
-    if probe.returncode != 0:
-        pytest.skip(f"{exe} -n 2 cannot start two mpi4py ranks here: "
-                    f"{(probe.stderr or probe.stdout).strip()[-300:]}")
-    return exe
-
-
 def test_mpi_sweep_equals_serial(tiny, serial, mpiexec, tmp_path):
     path, camp = tiny
     out = tmp_path / "mpi"
