@@ -70,14 +70,9 @@ class FallingPatch2D(Case):
     def build(self, scene):
         import numpy as np
 
-        from sphimpact.cases.setup import (Probe, Setup, densities, lattice, pack_state,
-                                           phase_table, resolved_phases)
+        from sphimpact.cases.setup import Probe, Setup, builder_inputs, densities, lattice, pack_state
         from sphimpact.physics.eos import PREF
-        g = scene.data["geometry"]
-        dx = scene.data["numerics"]["dx"]
-        grav = scene.data["scene"]["gravity"]
-        phases = resolved_phases(scene)
-        table = phase_table(phases)
+        g, dx, grav, phases, table = builder_inputs(scene)
         ig, il = scene.phases.index("gas"), scene.phases.index("liquid")
         W, H = g["tank_width"], g["tank_height"]
         w, hp, z0 = g["patch_width"], g["patch_height"], g["drop_height"]

@@ -36,14 +36,10 @@ class GasColumn1D(Case):
     def build(self, scene):
         import numpy as np
 
-        from sphimpact.cases.setup import (Probe, Setup, densities, hydrostatic_pressure,
-                                           pack_state, phase_table, resolved_phases)
+        from sphimpact.cases.setup import (Probe, Setup, builder_inputs, densities,
+                                           hydrostatic_pressure, pack_state)
         from sphimpact.errors import InputError
-        g = scene.data["geometry"]
-        dx = scene.data["numerics"]["dx"]
-        grav = scene.data["scene"]["gravity"]
-        phases = resolved_phases(scene)
-        table = phase_table(phases)
+        g, dx, grav, phases, table = builder_inputs(scene)
         ig, il = scene.phases.index("gas"), scene.phases.index("liquid")
         xs, ph = [], []
         z0 = 0.0

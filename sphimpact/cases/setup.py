@@ -11,8 +11,8 @@ from scipy.integrate import solve_ivp
 from sphimpact.engine.state import StateLayout
 from sphimpact.physics.eos import eos_density, phase_table
 
-__all__ = ["Probe", "Setup", "resolved_phases", "pack_state", "densities", "lattice",
-           "hydrostatic_pressure", "phase_table"]
+__all__ = ["Probe", "Setup", "resolved_phases", "builder_inputs", "pack_state", "densities",
+           "lattice", "hydrostatic_pressure", "phase_table"]
 
 
 @dataclass
@@ -64,6 +64,14 @@ def resolved_phases(scene) -> list[dict]:
             ph["p_ref"] = gas_p0 if gas_p0 is not None else 101325.0
         out.append(ph)
     return out
+
+
+def builder_inputs(scene):
+    """What every builder starts from: (the [geometry] table, dx, gravity, the
+    resolved phases, their EOS table)."""
+    phases = resolved_phases(scene)
+    return (scene.data["geometry"], scene.data["numerics"]["dx"], scene.data["scene"]["gravity"],
+            phases, phase_table(phases))
 
 
 def pack_state(x, omega, mass, vel):

@@ -60,12 +60,8 @@ class ShockTube1D(Case):
     def build(self, scene):
         import numpy as np
 
-        from sphimpact.cases.setup import (Probe, Setup, densities, pack_state, phase_table,
-                                           resolved_phases)
-        g = scene.data["geometry"]
-        dx = scene.data["numerics"]["dx"]
-        phases = resolved_phases(scene)
-        table = phase_table(phases)
+        from sphimpact.cases.setup import Probe, Setup, builder_inputs, densities, pack_state
+        g, dx, _, phases, table = builder_inputs(scene)
         n = int(round(g["length"] / dx))
         x = (np.arange(n) + 0.5) * dx
         left = x < g["interface"]

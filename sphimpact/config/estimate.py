@@ -10,19 +10,25 @@ Memory is the engine's arrays per particle (state, Runge-Kutta stages,
 primitives, the active effects' work arrays, the neighbour and pair lists
 at the kernel's neighbour count), the snapshots kept until the file is
 written and the per-step diagnostics buffer, plus the process itself. Wall
-time uses the particle-step rates measured by ``benchmarks/`` on 2 cores.
+time uses the particle-step rate of the last runs on this machine (each run
+of more than a few seconds records its rate per dimension, ``record_rate``,
+in the user's cache directory), else the rates ``benchmarks/`` measured on
+the 2-core reference machine.
 
 Standard library only (the CLI checks before the engine is imported).
 """
 from __future__ import annotations
 
+import json
 import math
 import os
 from dataclasses import dataclass
+from pathlib import Path
 
 from sphimpact.config.specs import err
 
-__all__ = ["Estimate", "estimate", "check_resources", "available_memory"]
+__all__ = ["Estimate", "estimate", "check_resources", "available_memory", "record_rate",
+           "machine_rate"]
 
 #: Bytes of a Python process with the package, numpy and numba loaded.
 PROCESS_BYTES = 250 * 2**20
@@ -51,6 +57,7 @@ class Estimate:
     memory_snapshots: float = 0.0
     memory_steps: float = 0.0
     gravity_dt: bool = False
+    measured_rate: bool = False   # the wall time is from this machine's runs
 
     def lines(self) -> list[str]:
         return [f"particles    {self.particles:,}",
@@ -59,8 +66,10 @@ class Estimate:
                 f"snapshots    {self.snapshots:,}",
                 f"memory       {_gib(self.memory)} (peak; this machine has "
                 f"{_gib(available_memory())} available)",
-                f"wall time    {_duration(self.wall)} on one core, plus the one-off JIT "
-                "compile (20-200 s) when this effect set is not cached yet"]
+                f"wall time    {_duration(self.wall)} on one core ("
+                + ("at the rate of the last runs here" if self.measured_rate else
+                   "at the reference machine's rate; no run recorded here yet")
+                + "), plus the one-off JIT compile (1-3 min) when this effect set is not cached"]
 
 
 def _gib(b: float) -> str:
@@ -92,6 +101,37 @@ def available_memory() -> float:
         return float(os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
     except (ValueError, OSError, AttributeError):
         return math.inf
+
+
+def _rates_file() -> Path:
+    base = os.environ.get("XDG_CACHE_HOME") or os.path.join(os.path.expanduser("~"), ".cache")
+    return Path(base) / "sphimpact" / "rates.json"
+
+
+def machine_rate(dim: int) -> float | None:
+    """Particle-steps/s of the last runs of dimension ``dim`` here, or None."""
+    try:
+        return float(json.loads(_rates_file().read_text())[f"{dim}d"])
+    except (OSError, ValueError, KeyError, TypeError):
+        return None
+
+
+def record_rate(dim: int, rate: float) -> None:
+    """Remember a run's particle-steps/s (a running mean with the previous
+    ones); best effort: a read-only or missing cache directory is ignored."""
+    if not (math.isfinite(rate) and rate > 0):
+        return
+    path = _rates_file()
+    try:
+        data = json.loads(path.read_text()) if path.exists() else {}
+        old = data.get(f"{dim}d")
+        data[f"{dim}d"] = rate if old is None else 0.5 * (float(old) + rate)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        tmp = path.with_name(f".{path.name}.{os.getpid()}")
+        tmp.write_text(json.dumps(data))
+        os.replace(tmp, path)
+    except (OSError, ValueError, TypeError):
+        pass
 
 
 def _bytes_per_particle(d: int, effects, n_stages: int, eta: float, threads: int) -> float:
@@ -138,9 +178,10 @@ def estimate(scene, threads: int = 1) -> Estimate:
         n_rows = 16 + 2 * len(scene.phases)
         diag_bytes = 3 * n_rows * min(steps, 1e300) * 8            # grown by doubling, then sliced
         memory = PROCESS_BYTES + part_bytes + snap_bytes + diag_bytes
-        wall = n * steps / RATE.get(d, 2.0e4)
+        rate = machine_rate(d)
+        wall = n * steps / (rate or RATE.get(d, 2.0e4))
     return Estimate(n, dt, steps, int(min(snaps, 1e18)), memory, wall, part_bytes, snap_bytes,
-                    diag_bytes, gravity_dt)
+                    diag_bytes, gravity_dt, rate is not None)
 
 
 class _no_overflow:

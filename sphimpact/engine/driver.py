@@ -16,7 +16,7 @@ import time
 import numpy as np
 
 from sphimpact import __version__
-from sphimpact.config.estimate import check_resources
+from sphimpact.config.estimate import check_resources, record_rate
 from sphimpact.engine.diagnostics import FAILURE_QUANTITY, INTERRUPTED, PROBE_METHOD
 from sphimpact.errors import RunInterrupted, SimulationFailure
 from sphimpact.interrupts import sigint_flag
@@ -106,6 +106,8 @@ def simulate(scene, progress=None, comm=None) -> RunResult | None:
                 while next_report <= t * (1.0 + 1e-12):
                     next_report += report_every
     wall = time.perf_counter() - t_w
+    if not status and engine.is_root and wall > 5.0 and comm is None:
+        record_rate(engine.d, setup.y.shape[1] * nstep / wall)   # (dry-run estimates)
     if status and snap_t[-1] != t:
         snaps.append(engine.snapshot(y))
         snap_t.append(t)
