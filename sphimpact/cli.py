@@ -532,6 +532,48 @@ def report(dirs: tuple[str, ...], out: str | None, quiet: bool) -> None:
 
 
 # --------------------------------------------------------------------------
+# export
+# --------------------------------------------------------------------------
+
+@cli.command(context_settings=_CONTEXT)
+@click.argument("runs", nargs=-1, required=True, metavar="RUN [RUN ...]")
+@click.option("--vtk", "vtk_dir", metavar="DIR", required=True,
+              help="Directory for the ParaView files (created if needed).")
+@click.option("--every", type=click.IntRange(min=1), default=1, metavar="N",
+              help="Every N-th snapshot (and always the last); default every one.")
+@click.option("--fields", default=None, metavar="A,B,...",
+              help="Particle fields to write (default all): pressure, gauge_pressure, "
+                   "density, velocity, speed, mass, volume, smoothing_length (or p, rho, u, "
+                   "h); phase and particle_id are always written.")
+@click.option("--quiet", "-q", is_flag=True, help="No summary line.")
+def export(runs: tuple[str, ...], vtk_dir: str, every: int, fields: str | None,
+           quiet: bool) -> None:
+    """Export runs as ParaView particle time series (.pvd + .vtu).
+
+    Each RUN is a run file (.nc from `sphimpact run`, decomposed runs
+    included) or a sweep directory (every complete run goes to DIR/<case>/).
+    Per run: RUN.pvd (open it in ParaView), one .vtu per snapshot, and
+    RUN_walls.vtu with the domain outline and the walls.
+    """
+    from sphimpact.io.vtk import export_run, export_sweep, parse_fields
+
+    names = parse_fields(fields)
+    done = {}
+    for r in runs:
+        path = Path(r)
+        if path.is_dir():
+            done.update({f"{path.name}/{k}": v for k, v in
+                         export_sweep(path, Path(vtk_dir), every, names).items()})
+        else:
+            out = Path(vtk_dir) if len(runs) == 1 else Path(vtk_dir) / path.stem
+            done[path.name] = export_run(path, out, every, names)
+    if not quiet:
+        for name, ex in done.items():
+            click.echo(f"{name}: {len(ex.snapshots)} snapshots of {ex.n_particles:,} particles "
+                       f"-> {ex.pvd} (walls: {ex.walls.name})")
+
+
+# --------------------------------------------------------------------------
 # entry point
 # --------------------------------------------------------------------------
 

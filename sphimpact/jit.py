@@ -19,7 +19,8 @@ kernel that calls a function from another module keeps its cached machine
 code after that other module is edited (stale code, silently). At import,
 the package sources are hashed; when the hash differs from the one stored
 beside the cache, every cached kernel of the package is deleted and
-recompiled on use.
+recompiled on use. The hash covers the compiled layers (engine/, physics/,
+parallel/, this file, and any module that compiles code: ``compiled_sources``).
 """
 from __future__ import annotations
 
@@ -68,9 +69,27 @@ def dim_tag(d):
     return np.empty((0,) * d)
 
 
+#: The layers whose code is compiled or read by compiled code (their module
+#: constants are frozen into the kernels); any other module that compiles
+#: something (``njit`` or ``variant`` in its text) counts too. Editing the
+#: CLI, the scene layer, the workflow or the report keeps the cache.
+COMPILED_LAYERS = ("engine", "physics", "parallel")
+
+
+def compiled_sources() -> list[Path]:
+    """The sources whose edit invalidates the cached kernels."""
+    out = []
+    for path in sorted(_PKG.rglob("*.py")):
+        rel = path.relative_to(_PKG)
+        if (rel.parts[0] in COMPILED_LAYERS or rel == Path("jit.py")
+                or re.search(r"\bnjit\b|\bvariant\(", path.read_text(errors="replace"))):
+            out.append(path)
+    return out
+
+
 def sources_digest() -> str:
     h = hashlib.sha256()
-    for path in sorted(_PKG.rglob("*.py")):
+    for path in compiled_sources():
         h.update(str(path.relative_to(_PKG)).encode())
         h.update(path.read_bytes())
     return h.hexdigest()

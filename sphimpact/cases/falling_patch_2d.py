@@ -27,6 +27,8 @@ class FallingPatch2D(Case):
         ("Interface velocity on the centre line (paper Fig. 7)",
          "sphimpact.report.falling_patch:section_velocity"),
         ("Particles (paper Fig. 10)", "sphimpact.report.falling_patch:section_particles"),
+        ("Pressure and velocity fields (paper Figs 8 and 13)",
+         "sphimpact.report.falling_patch:section_fields"),
         ("Filling ratio and conservation", "sphimpact.report.falling_patch:section_filling"),
         ("Convergence of the bottom-centre peak (docs/METHOD.md \u00a78.2)",
          "sphimpact.report.falling_patch:section_convergence"),

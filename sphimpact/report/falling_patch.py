@@ -12,6 +12,9 @@ sqrt(lambda), lengths x lambda, gauge pressures x lambda rho_l,fs/rho_l,ms.
   pulse-width ratios;
 * particles (paper Fig. 10) of the scale-1 runs at the snapshot nearest
   the peak and the last one, half tanks mirrored;
+* pressure and velocity fields (paper Figs 8 and 13) of the scale-1 runs
+  at four instants around the impact, and an animation of the impact
+  window (report/fields.py);
 * minimum filling ratio (void cavities), phase-mass error, gas in and
   under the liquid at the end;
 * convergence of the peak and its time with dx, when runs differ only
@@ -41,6 +44,14 @@ PATCH_T_CHECK = 0.4
 #: convergence section says "not converged".
 PATCH_CONVERGED = 0.05
 _GAS_COLOUR, _LIQUID_COLOUR = "#9ecae1", "#08519c"
+#: Full-scale instants of the field pictures, s: gas squeezed out under the
+#: falling patch, free-fall touch-down (0.553 s), the bottom-pressure peak
+#: (~0.57 s at dx = 0.1 m) and the gas jets after it. [choice: the instants
+#: of the paper's figures are not known to us; these bracket the impact]
+FIELD_TIMES = (0.50, 0.55, 0.57, 0.65)
+#: Full-scale time window of the animation, s, and its largest frame count.
+ANIMATION_WINDOW = (0.45, 0.75)
+ANIMATION_FRAMES = 40
 
 
 def _ordered_patch_runs(sweep: Sweep, runs: list) -> list:
@@ -612,3 +623,53 @@ def section_convergence(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
                             "peak_change_vs_coarser": _pct, "peak_vs_finest": _pct}))
     return "\n".join(out)
 
+
+
+def section_fields(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
+    """Paper Figs 8 and 13 (report/fields.py): gauge pressure and velocity
+    magnitude of the scale-1 runs at FIELD_TIMES, interface drawn; and an
+    animation of ANIMATION_WINDOW."""
+    from sphimpact.report.fields import (animation, field_figure, mirrored_snapshot, nearest,
+                                         snapshot_times)
+    sel = [r for r in _ordered_patch_runs(sweep, runs) if r.law == "none"]
+    if not sel:
+        return None
+    out = ["<p>Particles of the scale-1 runs coloured by gauge pressure p &minus; p0 (top; "
+           "diverging colour maps centred on zero, <b>one scale for the liquid and one for the "
+           "gas</b>: near the impact the gas pressures are far below the liquid's) and by "
+           "velocity magnitude (bottom; again one scale per phase: the escaping gas is much "
+           "faster than the liquid), at the stored snapshots nearest "
+           + ", ".join(f"{t:g}" for t in FIELD_TIMES) + " s: gas squeezed out under the "
+           "patch, the free-fall touch-down, the bottom-pressure peak and the gas jets after "
+           "it. The black line is the gas&ndash;liquid interface (0.5 contour of the liquid "
+           "indicator). Half-tank runs are drawn with their mirror image. The lower part of the "
+           "tank is shown.</p>"]
+    for r in sel:
+        path = sweep.path / str(r.row["file"])
+        st = snapshot_times(path)
+        if st.size == 0:
+            continue
+        sym = bool(r.scene.get("geometry.symmetry"))
+        W = float(r.scene.get("geometry.tank_width"))
+        H = float(r.scene.get("geometry.tank_height"))
+        top = min(H, float(r.scene.get("geometry.drop_height"))
+                  + float(r.scene.get("geometry.patch_height")) + 1.5)
+        box = (-0.5 * W, 0.5 * W, 0.0, top)
+        title = _variant_title(sweep, r)
+        ks = nearest(st, FIELD_TIMES)
+        snaps = [mirrored_snapshot(path, k, sym) for k in ks]
+        when = ", ".join(f"{st[k]:.3f}" for k in ks)
+        out.append(field_figure(
+            figs, f"patch_fields_{_slug(r.name)}", snaps, r.p0, box, r.dx,
+            f"{title}: gauge pressure (top) and speed (bottom), dx = {r.dx:g} m",
+            f"{_esc(title)}: gauge pressure and velocity magnitude at t = {when} s, "
+            "liquid and gas on separate colour scales, interface in black.",
+            f"{title} pressure and velocity fields"))
+        lo, hi = ANIMATION_WINDOW
+        window = [k for k in range(st.size) if lo - 1e-9 <= st[k] <= hi + 1e-9]
+        if len(window) > ANIMATION_FRAMES:
+            window = window[::math.ceil(len(window) / ANIMATION_FRAMES)]
+        if len(window) >= 2:
+            out.append(animation(figs, f"patch_animation_{_slug(r.name)}", path, window, r.p0,
+                                 box, r.dx, sym, f"{title}: impact"))
+    return "\n".join(out) if len(out) > 1 else '<p class="note">No particle snapshots stored.</p>'

@@ -271,7 +271,9 @@ PATCH = {
 }
 PATCH_SECTIONS = ("Bottom pressure at full scale (paper Figs 8-9)",
                   "Interface velocity on the centre line (paper Fig. 7)",
-                  "Particles (paper Fig. 10)", "Filling ratio and conservation",
+                  "Particles (paper Fig. 10)",
+                  "Pressure and velocity fields (paper Figs 8 and 13)",
+                  "Filling ratio and conservation",
                   "Convergence of the bottom-centre peak")
 
 
@@ -306,7 +308,8 @@ def test_falling_patch_sections_files_and_rebuild(patch_report):
     for name in ("patch_pressure.csv", "patch_velocity.csv", "patch_r1_r2.csv",
                  "patch_snapshots.csv", "patch_filling.csv", "patch_convergence.csv",
                  "patch_velocity.png", "patch_filling.png", "patch_convergence_1.png",
-                 "patch_particles_R1_dx0.25.png"):
+                 "patch_particles_R1_dx0.25.png", "patch_fields_R1_dx0.25.png",
+                 "patch_fields_R2_dx0.5.png"):
         assert f"patch/{name}" in files, name
     assert sum(p.stat().st_size for p in out.rglob("*") if p.is_file()) < 2_000_000
     before = csv_bytes(out)

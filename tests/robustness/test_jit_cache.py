@@ -92,3 +92,23 @@ def test_variant_names_are_checked():
         variant(factory(2), "test_variant_add1")
     with pytest.raises(TypeError, match="plain constants"):
         variant(factory(0, obj=np.abs), "test_variant_obj")
+
+
+def test_digest_covers_every_module_with_compiled_code():
+    """The cache is cleared when a compiled layer changes (jit.sources_digest):
+    every module that compiles code, or that compiled code reads constants
+    from (engine/, physics/, parallel/), is hashed; the CLI, scene, workflow
+    and report layers are not (editing them keeps the cache)."""
+    from pathlib import Path
+
+    import sphimpact
+    from sphimpact.jit import compiled_sources
+    pkg = Path(sphimpact.__file__).parent
+    hashed = {p.relative_to(pkg).as_posix() for p in compiled_sources()}
+    for path in pkg.rglob("*.py"):
+        rel = path.relative_to(pkg).as_posix()
+        text = path.read_text()
+        if "@njit" in text or "variant(" in text or "import njit" in text:
+            assert rel in hashed, rel
+    assert {"engine/stepper.py", "physics/fluxes.py", "physics/effects.py", "jit.py"} <= hashed
+    assert not hashed & {"cli.py", "config/scene.py", "report/builder.py", "io/vtk.py"}
