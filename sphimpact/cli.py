@@ -394,7 +394,7 @@ def _describe_scene(label: str, sc: Scene) -> list[str]:
         cells += [r[i].rjust(widths[i]) for i in (2, 3, 4)]
         lines.append("    " + "  ".join(cells).rstrip())
     lines.extend(sc.case.describe(d))
-    geo = ", ".join(f"{k} = {_g(v)}" + ("" if isinstance(v, bool) else " m") for k, v in d["geometry"].items())
+    geo = ", ".join(f"{k} = {_g(v)}" + ("" if isinstance(v, (bool, str)) else " m") for k, v in d["geometry"].items())
     lines.append(f"    geometry  {geo}")
     n = d["numerics"]
     lines.append(f"    numerics  dx = {_g(n['dx'])} m, t_end = {_g(n['t_end'])} s, "

@@ -14,9 +14,10 @@ per unit depth is
 
     T = 1/2 rho int_R^S u^2 2 pi r dr = pi rho (R R')^2 ln(S/R).
 
-The gases are isentropic with the area per unit depth as their volume:
+The gases are isentropic with the area per unit depth as their volume
+(gamma_p of the pocket gas, gamma of the outer gas; the same by default):
 
-    pocket        p_g = p_g0 (R0/R)^(2 gamma)            (area pi R^2)
+    pocket        p_g = p_g0 (R0/R)^(2 gamma_p)          (area pi R^2)
     outer gas     p_o = p_o0 (A_o0/A_o)^gamma,  A_o = A_T - pi S^2
 
 With X = R^2/2 (so X' = R R' and the pocket area is 2 pi X), the work of
@@ -29,7 +30,7 @@ Rayleigh-Plesset equation
 
 Its first integral (checked by the tests) is
 
-    E = pi rho f X'^2 + p_g A_g/(gamma - 1) + p_o A_o/(gamma - 1),
+    E = pi rho f X'^2 + p_g A_g/(gamma_p - 1) + p_o A_o/(gamma - 1),
 
 the liquid's kinetic energy plus the gases' internal energies. Started at
 rest from a pocket pressure above the surrounding p0 the motion is a
@@ -39,9 +40,9 @@ p_g = p_o), with the turning points R0 and R_max.
 Linear frequency about R_e (equilibrium pressure p_e, S_e^2 = R_e^2 + B,
 A_oe = A_T - pi S_e^2):
 
-    omega^2 = 2 gamma p_e (1/R_e^2 + pi/A_oe) / (rho ln(S_e/R_e)),
+    omega^2 = 2 p_e (gamma_p/R_e^2 + gamma pi/A_oe) / (rho ln(S_e/R_e)),
 
-the pocket's stiffness 2 gamma p_e/R_e^2 (per unit of X) plus the outer
+the pocket's stiffness 2 gamma_p p_e/R_e^2 (per unit of X) plus the outer
 reservoir's 2 pi gamma p_e/A_oe, against the annulus' inertia
 rho ln(S/R). For an open (infinite) reservoir, A_oe -> inf: the 2D
 counterpart of Minnaert's bubble frequency, omega^2 = 2 gamma p/(rho R^2 ln(S/R)).
@@ -61,8 +62,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-__all__ = ["Pocket", "pocket_from_scene", "equilibrium_radius", "linear_frequency",
-           "solve", "energy"]
+__all__ = ["Pocket", "equilibrium_radius", "linear_frequency", "solve", "energy"]
 
 
 @dataclass(frozen=True)
@@ -74,13 +74,19 @@ class Pocket:
     rho: float          # liquid density, kg/m^3
     p_pocket: float     # initial pocket pressure, Pa
     p0: float           # initial outer gas pressure, Pa
-    gamma: float        # ratio of specific heats of both gases
+    gamma: float        # ratio of specific heats of the outer gas
+    gamma_pocket: float | None = None   # of the pocket gas (None: the same)
 
     def __post_init__(self):
         if not (0 < self.R0 < self.S0 and math.pi * self.S0 ** 2 < self.area_tank):
             raise ValueError("need 0 < R0 < S0 and pi S0^2 < area_tank")
-        if min(self.rho, self.p_pocket, self.p0) <= 0 or self.gamma <= 1:
+        if min(self.rho, self.p_pocket, self.p0) <= 0 or min(self.gamma, self.gp) <= 1:
             raise ValueError("need positive rho, pressures and gamma > 1")
+
+    @property
+    def gp(self) -> float:
+        """gamma of the pocket gas."""
+        return self.gamma if self.gamma_pocket is None else self.gamma_pocket
 
     @property
     def B(self) -> float:
@@ -97,7 +103,7 @@ class Pocket:
 
     def p_gas(self, R):
         """Pocket pressure at radius R (isentropic, area ~ R^2)."""
-        return self.p_pocket * (self.R0 / np.asarray(R, dtype=float)) ** (2 * self.gamma)
+        return self.p_pocket * (self.R0 / np.asarray(R, dtype=float)) ** (2 * self.gp)
 
     def area_outer(self, R):
         return self.area_tank - math.pi * self.S(R) ** 2
@@ -105,18 +111,6 @@ class Pocket:
     def p_outer(self, R):
         """Outer gas pressure at pocket radius R (isentropic reservoir)."""
         return self.p0 * (self.area_outer0 / self.area_outer(R)) ** self.gamma
-
-
-def pocket_from_scene(scene) -> Pocket:
-    """The reference problem of a ``gas_pocket_2d`` scene (full-disc
-    equivalent whatever the symmetry: quarter models are scaled up by 4)."""
-    g = scene.data["geometry"]
-    ph = scene.data["phases"]
-    gas, liquid = ph["gas"], ph["liquid"]
-    p0 = gas["rho0"] * gas["c0"] ** 2 / gas["gamma"]
-    return Pocket(R0=g["pocket_radius"], S0=g["liquid_radius"], area_tank=g["tank_size"] ** 2,
-                  rho=liquid["rho0"], p_pocket=scene.data["pocket"]["pressure"], p0=p0,
-                  gamma=gas["gamma"])
 
 
 def equilibrium_radius(pk: Pocket) -> float:
@@ -133,7 +127,7 @@ def linear_frequency(pk: Pocket) -> float:
     pe = float(pk.p_gas(Re))
     Se = float(pk.S(Re))
     Aoe = float(pk.area_outer(Re))
-    stiff = 2 * pk.gamma * pe * (1.0 / Re ** 2 + math.pi / Aoe)
+    stiff = 2 * pe * (pk.gp / Re ** 2 + pk.gamma * math.pi / Aoe)
     return math.sqrt(stiff / (pk.rho * math.log(Se / Re)))
 
 
@@ -151,9 +145,8 @@ def energy(pk: Pocket, R, Rdot):
     R = np.asarray(R, dtype=float)
     X_dot = R * np.asarray(Rdot, dtype=float)
     f = np.log(pk.S(R) / R)
-    g1 = pk.gamma - 1.0
-    return (math.pi * pk.rho * f * X_dot ** 2 + pk.p_gas(R) * math.pi * R ** 2 / g1
-            + pk.p_outer(R) * pk.area_outer(R) / g1)
+    return (math.pi * pk.rho * f * X_dot ** 2 + pk.p_gas(R) * math.pi * R ** 2 / (pk.gp - 1.0)
+            + pk.p_outer(R) * pk.area_outer(R) / (pk.gamma - 1.0))
 
 
 @dataclass

@@ -114,6 +114,11 @@ class Case:
         or None."""
         return None
 
+    def outputs(self, scene, result) -> dict:
+        """Kind-specific time series of a run, stored with it: name -> (units,
+        long_name, (n_time,) values) from the RunResult (io/result.py)."""
+        return {}
+
     def summary(self, ds, scene) -> dict:
         """Kind-specific metrics of a stored run (xarray Dataset) for index.csv."""
         return {}

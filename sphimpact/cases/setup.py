@@ -40,6 +40,13 @@ class Setup:
     interface_probes: list = field(default_factory=list)
 
     @property
+    def domain_measure(self) -> float:
+        """Length (1D), area (2D) or volume (3D) of the box [domain_lo, domain_hi]
+        the particles fill (inf for an open domain): the void fraction is
+        1 - (sum of particle volumes) / this."""
+        return float(np.prod(np.asarray(self.domain_hi) - np.asarray(self.domain_lo)))
+
+    @property
     def dim(self) -> int:
         return StateLayout.from_rows(self.y.shape[0]).d
 

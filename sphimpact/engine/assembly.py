@@ -12,7 +12,7 @@ columns. The Engine keeps the arrays, the Verlet list and the stepper's
 control block between calls.
 
 The driver interface (engine/driver.simulate): ``start``, ``dt``,
-``record_start``, ``warm_up``, ``advance``, ``snapshot``, ``final_filling``,
+``record_start``, ``warm_up``, ``advance``, ``snapshot``, ``final_void``,
 ``finish``, ``t``, ``step``, ``pairs`` — the same for one process (Engine)
 and for one run over MPI ranks (parallel/decomposition.DecomposedEngine,
 which drives the same compiled stepper through its sync points).
@@ -230,6 +230,7 @@ class Engine:
         buf[rows.dt, 0] = 0.0
         buf[rows.probe:rows.fill, 0] = col
         buf[rows.fill, 0] = np.nan
+        buf[rows.void, 0] = np.nan
 
     def warm_up(self, y, buf):
         """Compile (or load from the cache) the stepper, without a step."""
@@ -262,10 +263,10 @@ class Engine:
     def snapshot(self, y):
         return snapshot_fields(y, self.phase, self.params.eos, self.eta)
 
-    def final_filling(self, y):
-        """The filling ratio of the state y."""
+    def final_void(self, y):
+        """(min filling ratio, void-flagged particles) of the state y."""
         self.rhs(y)
-        return self.filling_min
+        return self.filling_min, float(self.ws.fillmin[1])
 
     def finish(self):
         """Attributes of the run from the engine."""

@@ -6,9 +6,14 @@ Wall pressure: Shepard interpolation at the wall point,
 Interface probes: the lowest particle of a phase in the vertical column
 through a horizontal point (|x_a - point_a| < omega^(1/d) on each horizontal
 axis; in 1D the whole tube): its height and vertical velocity.
-Diagnostics: mass per phase, kinetic, potential (m g z) and barotropic
-internal energy (eos.eos_internal_energy), and the health checks that stop a
-run going unstable.
+Diagnostics: mass, volume (sum of omega) and pressure integral (sum of
+omega p) per phase, kinetic, potential (m g z) and barotropic internal
+energy (eos.eos_internal_energy), and the health checks that stop a run
+going unstable. Void diagnostics (docs/METHOD.md §3.4), recorded at the
+first stage of every step with the filling ratio (physics/shifting.py
+``kernel_sums``): the smallest kernel sum and the count of particles whose
+neighbourhood is incomplete away from walls and the interface; the global
+volume balance (void fraction) follows from the phase volumes (driver).
 """
 from collections import namedtuple
 
@@ -25,26 +30,30 @@ FAILURE_QUANTITY = {NON_FINITE: "non-finite state", NON_POSITIVE: "non-positive 
                     ESCAPED: "particle outside the domain", DT_COLLAPSE: "time step collapse"}
 
 #: Rows of the diagnostics buffer (one column per step): time, step, probe
-#: pressures, interface probes (height and velocity, interleaved), mass per
-#: phase, kinetic / potential / internal energy, the columns of the active
-#: effects (physics/effects.py ``Effect.columns``), filling ratio. One step's
-#: rows probe .. fill - 1 are a vector ``col`` (col[0] is row ``probe``):
-#: ``record`` writes rows probe .. ie, the effects' stage hooks theirs. Built
-#: by :func:`diagnostic_rows`.
+#: pressures, interface probes (height and velocity, interleaved), mass,
+#: volume and pressure integral per phase (sums over particles), kinetic /
+#: potential / internal energy, the columns of the active effects
+#: (physics/effects.py ``Effect.columns``), filling ratio, void particles.
+#: One step's rows probe .. fill - 1 are a vector ``col`` (col[0] is row
+#: ``probe``): ``record`` writes rows probe .. ie, the effects' stage hooks
+#: theirs; rows mass .. ie are sums over particles (over ranks under MPI).
+#: Built by :func:`diagnostic_rows`.
 DiagnosticRows = namedtuple("DiagnosticRows", [
-    "t", "dt", "probe", "n_probe", "iface", "n_iface", "mass", "n_phase", "ke", "pe", "ie",
-    "effect", "fill", "n"])
+    "t", "dt", "probe", "n_probe", "iface", "n_iface", "mass", "n_phase", "volume", "pvol",
+    "ke", "pe", "ie", "effect", "fill", "void", "n"])
 
 
 def diagnostic_rows(n_probe, n_iface, n_phase, n_effect_columns=0) -> DiagnosticRows:
     probe = 2
     iface = probe + n_probe
     mass = iface + 2 * n_iface
-    ke = mass + n_phase
+    volume = mass + n_phase
+    pvol = volume + n_phase
+    ke = pvol + n_phase
     effect = ke + 3
     fill = effect + n_effect_columns
-    return DiagnosticRows(0, 1, probe, n_probe, iface, n_iface, mass, n_phase, ke, ke + 1,
-                          ke + 2, effect, fill, fill + 1)
+    return DiagnosticRows(0, 1, probe, n_probe, iface, n_iface, mass, n_phase, volume, pvol,
+                          ke, ke + 1, ke + 2, effect, fill, fill + 1, fill + 2)
 
 
 def n_record(rows: DiagnosticRows) -> int:
@@ -55,8 +64,9 @@ def n_record(rows: DiagnosticRows) -> int:
 @njit(cache=True)
 def record(y, n, phase, eos, rho, p, h, grav, probe_pts, iprobe, lo, hi, col, pden):
     """Over particles [0, n): probe pressures, interface probes (height,
-    vertical velocity; iprobe rows: horizontal point, then phase id), mass per
-    phase and energies into ``col`` (layout: DiagnosticRows probe .. ie). With
+    vertical velocity; iprobe rows: horizontal point, then phase id), mass,
+    volume and sum of omega p per phase, and energies into ``col`` (layout:
+    DiagnosticRows probe .. ie). With
     an empty ``pden`` the probe entries are the Shepard ratios; with one
     entry per probe they are the numerators and pden the denominators
     (partial sums over a rank's particles, parallel/decomposition.py).
@@ -105,8 +115,8 @@ def record(y, n, phase, eos, rho, p, h, grav, probe_pts, iprobe, lo, hi, col, pd
             col[k] = np.nan
             col[k + 1] = np.nan
         k += 2
-    for ph in range(nphase):
-        col[k + ph] = 0.0
+    for ph in range(3 * nphase):
+        col[k + ph] = 0.0         # mass, volume, pressure integral per phase
     ke = 0.0
     pe = 0.0
     ie = 0.0
@@ -117,6 +127,8 @@ def record(y, n, phase, eos, rho, p, h, grav, probe_pts, iprobe, lo, hi, col, pd
         m = mass[i]
         ph = phase[i]
         col[k + ph] += m
+        col[k + nphase + ph] += omega[i]
+        col[k + 2 * nphase + ph] += omega[i] * p[i]
         q2 = 0.0
         for a in range(d):
             q2 += mom[a, i] ** 2
@@ -134,7 +146,7 @@ def record(y, n, phase, eos, rho, p, h, grav, probe_pts, iprobe, lo, hi, col, pd
                 for a in range(d):
                     if x[a, i] < lo[a] or x[a, i] > hi[a] or not np.isfinite(x[a, i]):
                         status, bad = 3, i
-    k += nphase
+    k += 3 * nphase
     col[k] = ke
     col[k + 1] = pe
     col[k + 2] = ie

@@ -114,7 +114,8 @@ def simulate(scene, progress=None, comm=None) -> RunResult | None:
 
     buf = buf[:, :nstep + 1]
     if not status:
-        buf[rows.fill, nstep] = engine.final_filling(y)   # the filling ratio of the final state
+        # the filling ratio and void flags of the final state
+        buf[rows.fill, nstep], buf[rows.void, nstep] = engine.final_void(y)
     extra = engine.finish()
     extra = {"n_pairs": int(engine.pairs), **extra}     # (all ranks: a reduction under MPI)
     if not engine.is_root:
@@ -132,6 +133,12 @@ def _result(scene, setup, engine, buf, snaps, snap_t, nstep, wall, compile_time,
     npr, nip, nph = rows.n_probe, rows.n_iface, rows.n_phase
     num = scene.data["numerics"]
     iface = buf[rows.iface:rows.iface + 2 * nip]
+    volume = buf[rows.volume:rows.volume + nph].copy()
+    with np.errstate(invalid="ignore", divide="ignore"):
+        pressure = buf[rows.pvol:rows.pvol + nph] / volume
+        measure = setup.domain_measure
+        void = (1.0 - volume.sum(axis=0) / measure if np.isfinite(measure)
+                else np.full(volume.shape[1], np.nan))
     result = RunResult(
         scene_toml=scene.to_toml(), scene=scene.data, dim=engine.d, effects=engine.effects,
         phase_names=setup.phase_names, probe_names=[pr.name for pr in setup.probes],
@@ -142,6 +149,8 @@ def _result(scene, setup, engine, buf, snaps, snap_t, nstep, wall, compile_time,
         potential_energy=buf[rows.pe].copy(),
         internal_energy=buf[rows.ie].copy(),
         filling_min=buf[rows.fill].copy(),
+        phase_volume=volume, phase_pressure=pressure, void_fraction=void,
+        void_particles=buf[rows.void].copy(),
         interface_names=[name for name, _, _ in setup.interface_probes],
         interface_phase=[setup.phase_names[k] for _, _, k in setup.interface_probes],
         interface_height=iface[0::2].copy(),
@@ -157,6 +166,7 @@ def _result(scene, setup, engine, buf, snaps, snap_t, nstep, wall, compile_time,
         columns={col.name: (col, buf[rows.effect + k].copy())
                  for k, col in enumerate(engine.columns)},
     )
+    result.case_outputs = scene.case.outputs(scene, result)
     if status:
         result.status = "failed"
         exc = SimulationFailure(t, int(bad), FAILURE_QUANTITY[status], "")

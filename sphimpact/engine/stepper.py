@@ -7,7 +7,8 @@ One stage, out = L(ys), effect by effect (physics/effects.py):
     2. [rebuild the Verlet list when it may have become incomplete] (engine/neighbours.py)
        [walls] mirror ghosts (physics/walls.py)
        pair geometry r, e, F of the listed pairs inside the support
-    3. the kernel-sum filling ratio at the first stage of a step (physics/shifting.py)
+    3. the kernel-sum filling ratio and the void flags at the first stage of a step
+       (physics/shifting.py)
        [shifting] transport velocity v0 = u + du (physics/shifting.py)
     4. [muscl] same-phase correction matrices and gradients (physics/muscl.py);
        [renormalization] correction matrices B_i and A_ij (physics/renormalisation.py)
@@ -223,10 +224,14 @@ def stepper(sw: Switches):
                 npairs = k_m
                 if s == 0:
                     # the kernel-sum filling ratio of the step's start state
-                    ws.fillmin[0] = kernel_sums(k_s, k_w, k_m, pi, pj, rr, h, omega, nl.g_h,
-                                                nl.g_omega, ws.fill, n_own, dtag)
+                    cmin, nvoid = kernel_sums(k_s, k_w, k_m, pi, pj, rr, ff, h, omega, nl.g_h,
+                                              nl.g_omega, ws.fill, ws.divr, ws.near, n_own,
+                                              dtag)
+                    ws.fillmin[0] = cmin
+                    ws.fillmin[1] = nvoid
                     if mode == MODE_ADVANCE:
-                        buf[rows.fill, nstep] = ws.fillmin[0]
+                        buf[rows.fill, nstep] = cmin
+                        buf[rows.void, nstep] = nvoid
                 if SHIFTING:
                     if not sync:
                         phase_speed_max(u, phase, ws.umax)   # U_k (the driver's under MPI)
@@ -342,6 +347,7 @@ def stepper(sw: Switches):
                 for r in range(ws.col.shape[0]):
                     buf[rows.probe + r, nstep] = ws.col[r]
                 buf[rows.fill, nstep] = np.nan   # filled at the next step's first stage
+                buf[rows.void, nstep] = np.nan
                 if status != 0:
                     break
         ctl.pairs[0] = npairs

@@ -46,6 +46,15 @@ class RunResult:
     interface_phase: list = field(default_factory=list)   # phase name per probe
     interface_height: np.ndarray | None = None    # (n_interface, n_time) m
     interface_velocity: np.ndarray | None = None  # (n_interface, n_time) m/s, vertical
+    # per phase: volume (sum of omega) and volume-weighted mean pressure
+    phase_volume: np.ndarray | None = None        # (n_phase, n_time) m (1D), m2 (2D)
+    phase_pressure: np.ndarray | None = None      # (n_phase, n_time) Pa, absolute
+    # void diagnostics (docs/METHOD.md §3.4): 1 - sum of volumes / domain measure
+    # (NaN for an open domain), and the void-flagged particles (shifting.kernel_sums)
+    void_fraction: np.ndarray | None = None       # (n_time,) 1
+    void_particles: np.ndarray | None = None      # (n_time,) count
+    # the case's own time series (Case.outputs): name -> (units, long_name, (n_time,))
+    case_outputs: dict = field(default_factory=dict)
     # diagnostics columns of the active effects (physics/effects.py Effect.columns):
     # name -> (Column, (n_time,) values)
     columns: dict = field(default_factory=dict)

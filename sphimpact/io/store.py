@@ -12,6 +12,11 @@ Layout (dimensions ``time``, ``probe``, ``snapshot``, ``particle``, ``phase``)::
     probe_pressure(probe, time)   Pa     absolute wall pressure at each probe
     phase_name(phase)             str    phase labels (index = phase id)
     phase_mass(phase, time)       kg*    total mass of each phase
+    phase_volume(phase, time)     m3*    total volume of each phase (sum of omega)
+    phase_pressure(phase, time)   Pa     volume-weighted mean pressure of each phase
+    filling_min(time)             1      smallest kernel sum (void-cavity criterion)
+    void_fraction(time)           1      1 - total volume / domain measure (closed domains)
+    void_particles(time)          1      particles with an incomplete neighbourhood
     kinetic_energy(time)          J*
     potential_energy(time)        J*
     internal_energy(time)         J*     barotropic, relative to the rest state
@@ -262,6 +267,32 @@ def to_dataset(result: RunResult) -> xr.Dataset:
                          "(filling ratio; ~1 filled, ~0.5 free surface, lower: void cavity)",
             "comment": "sampled at the first stage of each step",
         })
+    if result.phase_volume is not None:
+        data_vars["phase_volume"] = (("phase", "time"), _f64(
+            "phase_volume", result.phase_volume, (nph, nt)), {
+            "units": vol_units, "long_name": _ln("total volume of the phase (sum of particle "
+                                                 "volumes)", vol_q)})
+        data_vars["phase_pressure"] = (("phase", "time"), _f64(
+            "phase_pressure", result.phase_pressure, (nph, nt)), {
+            "units": "Pa", "long_name": "volume-weighted mean absolute pressure of the phase"})
+    if result.void_fraction is not None:
+        data_vars["void_fraction"] = ("time", _f64("void_fraction", result.void_fraction, (nt,)), {
+            "units": "1",
+            "long_name": "void fraction: 1 - (sum of particle volumes) / (domain measure)",
+            "comment": "global volume balance of a closed domain (a shortfall is void); NaN "
+                       "for an open domain"})
+    if result.void_particles is not None:
+        data_vars["void_particles"] = ("time", _f64("void_particles", result.void_particles,
+                                                    (nt,)), {
+            "units": "1",
+            "long_name": "number of particles away from walls and the interface with an "
+                         "incomplete neighbourhood (position divergence below 0.75 d)",
+            "comment": "sampled at the first stage of each step, as filling_min"})
+    for name, (units, long_name, values) in (result.case_outputs or {}).items():
+        if name in data_vars or name in coords:
+            raise ValueError(f"RunResult.case_outputs: {name!r} clashes with a stored variable")
+        data_vars[name] = ("time", _f64(f"case_outputs[{name!r}]", values, (nt,)), {
+            "units": units, "long_name": long_name})
     for name, (col, values) in (result.columns or {}).items():
         if name in data_vars or name in coords:
             raise ValueError(f"RunResult.columns: {name!r} clashes with a stored variable")

@@ -215,7 +215,8 @@ class DecomposedEngine:
 
     def _reduce_record(self, col, pden, status, bad):
         """col (rows probe .. ie of one step) over all ranks: probe Shepard sums,
-        mass per phase and energies summed, the lowest interface particle;
+        mass, volume and pressure integral per phase and energies summed, the
+        lowest interface particle;
         returns the health (status, particle id) of the first failing rank."""
         from mpi4py import MPI
         rows = self.rows
@@ -223,7 +224,7 @@ class DecomposedEngine:
         k_ip = rows.iface - rows.probe
         k_m = rows.mass - rows.probe
         k_e = rows.effect - rows.probe
-        # sums: probe numerators and denominators, mass per phase, energies
+        # sums: probe numerators and denominators, rows mass .. ie
         sums = np.concatenate((col[:npr], pden, col[k_m:k_e]))
         self.comm.Allreduce(MPI.IN_PLACE, sums, MPI.SUM)
         num, den = sums[:npr], sums[npr:2 * npr]
@@ -256,8 +257,10 @@ class DecomposedEngine:
         return self.comm.allreduce(int(ok), MPI.MIN) == 1
 
     def _fill_min(self):
+        """(min filling ratio, void-flagged particles) over all ranks."""
         from mpi4py import MPI
-        return self.comm.allreduce(float(self.eng.ws.fillmin[0]), MPI.MIN)
+        return (self.comm.allreduce(float(self.eng.ws.fillmin[0]), MPI.MIN),
+                self.comm.allreduce(float(self.eng.ws.fillmin[1]), MPI.SUM))
 
     # ---------------- the driver's interface ----------------
     @property
@@ -303,6 +306,7 @@ class DecomposedEngine:
         buf[rows.dt, 0] = 0.0
         buf[rows.probe:rows.fill, 0] = col
         buf[rows.fill, 0] = np.nan
+        buf[rows.void, 0] = np.nan
 
     def warm_up(self, y, buf):
         self.eng.warm_up(self.y, buf)
@@ -364,7 +368,8 @@ class DecomposedEngine:
                 self._exchange(self.y)
             elif need == NEED_RECORD:
                 nstep = int(ctl.step[0])
-                buf[rows.fill, nstep - 1] = self._fill_min()     # the step's start state
+                # the step's start state
+                buf[rows.fill, nstep - 1], buf[rows.void, nstep - 1] = self._fill_min()
                 col = e.ws.col
                 status, bad = self._reduce_record(col, e.ws.pden, int(ctl.status[0]),
                                                   int(ctl.bad[0]))
@@ -372,6 +377,7 @@ class DecomposedEngine:
                 buf[rows.dt, nstep] = ctl.dt[0]
                 buf[rows.probe:rows.fill, nstep] = col
                 buf[rows.fill, nstep] = np.nan
+                buf[rows.void, nstep] = np.nan
                 if status:
                     return status, bad
 
@@ -385,7 +391,7 @@ class DecomposedEngine:
         yy = np.hstack([p[1] for p in parts])[:, np.argsort(gid)]
         return snapshot_fields(yy, self.setup.phase, self.setup.eos, self.eng.eta)
 
-    def final_filling(self, y):
+    def final_void(self, y):
         ok = True
         try:
             if self.shifting:
@@ -394,7 +400,7 @@ class DecomposedEngine:
         except DEGENERATE:
             ok = False
         if not self._all_ok(ok):
-            return np.nan
+            return np.nan, np.nan
         return self._fill_min()
 
     def finish(self):

@@ -6,7 +6,8 @@ Filling ratio (the void-cavity criterion): the kernel sum
 
 is ~1 inside a filled region and drops towards ~0.5 at a free surface and
 lower in an empty cavity. ``kernel_sums`` returns min_i C_i, recorded every
-step (variable ``filling_min``).
+step (variable ``filling_min``), and the count of void-flagged particles
+(``void_particles``, see ``kernel_sums``).
 
 Shifting (Oger et al. 2016, JCP 313, in the SPH-ALE form: the shift is put
 into the transport velocity, v0_i = u_i + du_i, and all the ALE terms are kept
@@ -31,17 +32,32 @@ from sphimpact.physics.kernels import kernel_w
 DEFAULT_COEFFICIENT = 2.0   # C_s, for scenes without numerics.shifting_coefficient
 TENSILE_R = 0.2   # Sun et al. (2017)
 MAX_FRACTION = 0.5  # |du| <= MAX_FRACTION * U_phase
+#: A particle away from walls and the interface is void-flagged where its
+#: position divergence is below VOID_DIVERGENCE * d (0.75 d, as SPHinXsys'
+#: free-surface indicator).
+VOID_DIVERGENCE = 0.75
 
 
 @njit(cache=True)
-def kernel_sums(k_s, k_w, k_m, pi, pj, rr, h, omega, gh, gomega, out, n_min, dtag):
-    """out_i = C_i (filling ratio, see above); returns min C_i over the
-    particles [0, n_min) (the owned ones under MPI).
+def kernel_sums(k_s, k_w, k_m, pi, pj, rr, ff, h, omega, gh, gomega, out, divr, near, n_min,
+                dtag):
+    """out_i = C_i (filling ratio, see above) and divr_i = div r_i (position
+    divergence); returns (min C_i, the number of void-flagged particles) over
+    the particles [0, n_min) (the owned ones under MPI).
+
+    Void flag (docs/METHOD.md §3.4; SPHinXsys' surface indicator): the
+    position divergence div r_i = sum_j omega_j r_ij F_ij (the trace of the
+    moment matrix, = d where the neighbourhood is complete) below
+    VOID_DIVERGENCE d, for a particle with no wall ghost and no particle of
+    another phase among its neighbours (near walls and at the interface an
+    incomplete sum is expected, away from them it is a hole).
     Pairs: fluid [0, k_s) and [k_w, k_m), ghost [k_s, k_w) (pj = ghost)."""
     d = dtag.ndim
     n = out.shape[0]
     for i in range(n):
         out[i] = omega[i] * kernel_w(0.0, h[i], d)
+        divr[i] = 0.0
+        near[i] = 0
     for k in range(0, k_m):
         if k_s <= k < k_w:
             continue                    # ghost pairs: below
@@ -50,15 +66,25 @@ def kernel_sums(k_s, k_w, k_m, pi, pj, rr, h, omega, gh, gomega, out, n_min, dta
         w = kernel_w(rr[k], 0.5 * (h[i] + h[j]), d)
         out[i] += omega[j] * w
         out[j] += omega[i] * w
+        t = rr[k] * ff[k]
+        divr[i] += omega[j] * t
+        divr[j] += omega[i] * t
+        if k >= k_w:                    # two phases: the interface
+            near[i] = 1
+            near[j] = 1
     for k in range(k_s, k_w):
         i = pi[k]
         g = pj[k]
         out[i] += gomega[g] * kernel_w(rr[k], 0.5 * (h[i] + gh[g]), d)
+        near[i] = 1
     cmin = np.inf
+    nvoid = 0
     for i in range(n_min):
         if out[i] < cmin:
             cmin = out[i]
-    return cmin
+        if near[i] == 0 and divr[i] < VOID_DIVERGENCE * d:
+            nvoid += 1
+    return cmin, nvoid
 
 
 @njit(cache=True)

@@ -63,6 +63,11 @@ def _ordered_patch_runs(sweep: Sweep, runs: list) -> list:
                                        int(r.row.get("_pos", 0))))
 
 
+def _scale_one(sweep: Sweep, runs: list) -> list:
+    """The scale-1 runs, in report order."""
+    return [r for r in _ordered_patch_runs(sweep, runs) if r.law == "none"]
+
+
 def _rho_l_fs(sweep: Sweep, runs: list, run: RunData) -> float:
     """Full-scale liquid density: that of the variant's scale-1 run (else the run's own)."""
     key = _variant_key(sweep, run)
@@ -118,6 +123,8 @@ def _patch(sweep: Sweep, runs: list, run: RunData) -> dict:
                   if "interface_height" in ds else None)
         d["filling"] = (np.asarray(ds["filling_min"].values, dtype=float)
                         if "filling_min" in ds else None)
+        for v in ("void_particles", "void_fraction"):
+            d[v] = np.asarray(ds[v].values, dtype=float) if v in ds else None
         d["mass"] = np.asarray(ds["phase_mass"].values, dtype=float)
         d["phase_names"] = [str(n) for n in ds["phase_name"].values]
         d["snapshot_time"] = np.asarray(ds["snapshot_time"].values, dtype=float) * sq
@@ -400,7 +407,7 @@ def _snapshot_panel(ax, snap: dict, scene, dx: float, panel_in: float) -> None:
 def section_particles(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
     """Paper Fig. 10 (docs/METHOD.md §8.2): particles of the scale-1 runs at the
     snapshot nearest the pressure peak and at the last one, full tank."""
-    sel = [r for r in _ordered_patch_runs(sweep, runs) if r.law == "none"]
+    sel = _scale_one(sweep, runs)
     if not sel:
         return None
     out = ["<p>Particles of the scale-1 runs (gas light, liquid dark) at the stored snapshot "
@@ -480,6 +487,11 @@ def section_filling(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
         else:
             rec.update(filling_min=math.nan, t_filling_min_fs_s=math.nan,
                        t_below_threshold_fs_s=math.nan)
+        # void diagnostics (docs/METHOD.md §3.4; files from before they existed: NaN)
+        vp, vf = d["void_particles"], d["void_fraction"]
+        rec["void_particles_max"] = float(np.nanmax(vp)) if vp is not None else math.nan
+        rec["void_fraction_max"] = (float(np.nanmax(np.abs(vf))) if vf is not None
+                                    else math.nan)
         m = d["mass"]
         err = np.max(np.abs(m / m[:, :1] - 1.0), axis=1)
         for name, e in zip(d["phase_names"], err):
@@ -514,6 +526,9 @@ def section_filling(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
             table[c] = table[c].astype("int64")
     rel = figs.save_csv(table, "patch_filling")
     out.append("<p>Minimum filling ratio and when it first drops below the threshold; "
+               "the largest number of void-flagged particles (away from walls and the interface, "
+               "position divergence below 0.75 d) and the largest |void fraction| "
+               "1 &minus; &Sigma;&omega;/(tank area) (docs/METHOD.md &sect;3.4); "
                "phase-mass error max<sub>t</sub> |m(t)/m(0) &minus; 1| (largest over the phases; "
                "per phase in the CSV); at the end of the run, gas particles inside the liquid "
                "bulk (<code>analysis.gas_in_liquid</code>: only liquid neighbours, away from the "
@@ -524,6 +539,8 @@ def section_filling(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
                                    **({"variant": "variant"} if sweep.axes else {}),
                                    "filling_min": "min filling",
                                    "t_below_threshold_fs_s": f"first < {FILLING_THRESHOLD:g} [s]",
+                                   "void_particles_max": "max void-flagged",
+                                   "void_fraction_max": "max |void fraction|",
                                    "mass_error": "phase-mass error",
                                    "gas_in_liquid_end": "gas in liquid (end)",
                                    "gas_under_liquid_end": "gas under liquid (end)",
@@ -631,7 +648,7 @@ def section_fields(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
     animation of ANIMATION_WINDOW."""
     from sphimpact.report.fields import (animation, field_figure, mirrored_snapshot, nearest,
                                          snapshot_times)
-    sel = [r for r in _ordered_patch_runs(sweep, runs) if r.law == "none"]
+    sel = _scale_one(sweep, runs)
     if not sel:
         return None
     out = ["<p>Particles of the scale-1 runs coloured by gauge pressure p &minus; p0 (top; "

@@ -1,0 +1,201 @@
+"""2D entrapped gas pocket (docs/METHOD.md §8.5 and §5.2): a cylindrical gas
+pocket of radius ``geometry.pocket_radius`` centred in a liquid disc of
+radius ``geometry.liquid_radius``, the rest of a closed square tank of side
+``geometry.tank_size`` (centred on the pocket) filled with gas at p0; the
+pocket starts at the uniform pressure ``pocket.pressure``, everything else
+at p0 and at rest. The pocket expands, overshoots below p0 and recompresses:
+the compression-expansion cycles whose expansion phase the paper's model
+could not simulate without void cavities.
+
+The pocket gas is a phase of its own (``phases.pocket``, by default the
+tank's air), so that its volume and mean pressure are recorded every step
+(``phase_volume``, ``phase_pressure``) and give ``pocket_pressure(time)``
+and ``pocket_radius(time)`` (the full-disc equivalent radius sqrt(A/pi) of
+the pocket's area A = sum of omega, times 4 for a quarter model).
+``geometry.symmetry = "quarter"`` models the quadrant x, y >= 0 with symmetry
+planes (slip walls) at x = 0 and y = 0; ``"none"`` the whole tank. The
+reference is the 2D Rayleigh-Plesset model of sphimpact/pocket_theory.py,
+started from the SPH's own initial pocket and liquid areas (the lattice
+discretises the circles).
+"""
+from __future__ import annotations
+
+import math
+
+from sphimpact.cases.base import Case
+from sphimpact.config.specs import LENGTH, Choice, err, positive
+
+GEOMETRY = ("pocket_radius", "liquid_radius", "tank_size")
+#: Area factor of the model: a quarter model holds a quarter of every area.
+AREA_FACTOR = {"quarter": 4.0, "none": 1.0}
+
+
+class GasPocket2D(Case):
+    kind = "gas_pocket_2d"
+    dim = 2
+    fixed_phases = ("gas", "liquid", "pocket")
+    specs = {**{f"geometry.{k}": LENGTH for k in GEOMETRY},
+             "geometry.symmetry": Choice("symmetry", ("quarter", "none")),
+             "pocket.pressure": positive("pressure", "Pa")}
+    scaled_keys = {"pocket.pressure": "pressure"}
+    report_sections = (
+        ("Pocket radius and pressure against the Rayleigh-Plesset model (docs/METHOD.md "
+         "\u00a75.2)", "sphimpact.report.gas_pocket:section_pocket"),
+        ("Void diagnostics", "sphimpact.report.gas_pocket:section_void"),
+    )
+
+    # ------------------------------------------------------------ scene
+    def check(self, data):
+        """Pocket inside the liquid disc inside the tank, each ring at least
+        MIN_PARTICLES_PER_SEGMENT particles thick; the half side a multiple of dx."""
+        geo, dx = data["geometry"], data["numerics"]["dx"]
+        R0, S0, L = geo["pocket_radius"], geo["liquid_radius"], geo["tank_size"]
+        if not R0 < S0:
+            raise err("geometry.pocket_radius", f"must be smaller than geometry.liquid_radius = "
+                                                f"{S0!r} m (got {R0!r})")
+        if not S0 < 0.5 * L:
+            raise err("geometry.liquid_radius", f"must be smaller than half geometry.tank_size "
+                                                f"= {0.5 * L!r} m (got {S0!r}): gas surrounds "
+                                                "the liquid disc")
+        half = 0.5 * L
+        n = round(half / dx)
+        if n < 1 or abs(n * dx - half) > 1e-9 * half:
+            raise err("numerics.dx", f"must divide half the tank side (geometry.tank_size/2 = "
+                                     f"{half:.6g} m is not a multiple of {dx!r} m)")
+        return [("geometry.pocket_radius", R0),
+                ("geometry.liquid_radius - geometry.pocket_radius", S0 - R0),
+                ("geometry.tank_size/2 - geometry.liquid_radius", half - S0)]
+
+    def describe(self, data):
+        from sphimpact.pocket_theory import linear_frequency
+        from types import SimpleNamespace
+        pk = _pocket(SimpleNamespace(data=data))
+        w = linear_frequency(pk)
+        return [f"Rayleigh-Plesset linear period {2 * math.pi / w:.4g} s "
+                f"(omega = {w:.4g} rad/s)"]
+
+    # ------------------------------------------------------------ setup
+    def particle_count(self, data):
+        geo, dx = data["geometry"], data["numerics"]["dx"]
+        side = geo["tank_size"] * (0.5 if geo["symmetry"] == "quarter" else 1.0)
+        return self.count(side, dx) ** 2
+
+    def build(self, scene):
+        import numpy as np
+
+        from sphimpact.cases.setup import Probe, Setup, builder_inputs, densities, lattice, pack_state
+        from sphimpact.physics.eos import PREF
+        g, dx, grav, phases, table = builder_inputs(scene)
+        ig, il, ip = (scene.phases.index(n) for n in ("gas", "liquid", "pocket"))
+        R0, S0, L = g["pocket_radius"], g["liquid_radius"], g["tank_size"]
+        quarter = g["symmetry"] == "quarter"
+        lo = 0.0 if quarter else -0.5 * L
+        hi = 0.5 * L
+        x = lattice((lo, lo), (hi, hi), dx)
+        r = np.hypot(x[0], x[1])
+        phase = np.where(r < R0, ip, np.where(r < S0, il, ig)).astype(np.int64)
+        p0 = table[ig, PREF]      # the tank gas' p0 = K
+        p = np.where(phase == ip, scene.data["pocket"]["pressure"], p0)
+        rho = densities(table, phase, p)
+        omega = np.full(x.shape[1], dx * dx)
+        e0, e1, zero = np.array([1.0, 0.0]), np.array([0.0, 1.0]), np.zeros(2)
+        walls = [[[hi, 0.0], -e0, zero], [[0.0, hi], -e1, zero],       # tank sides x, y = L/2
+                 [[lo, 0.0], e0, zero], [[0.0, lo], e1, zero]]         # symmetry planes or sides
+        probes = [Probe("pocket_centre", np.array([0.0, 0.0]), e1),
+                  Probe("tank_wall", np.array([hi, 0.0]), -e0)]
+        return Setup(pack_state(x, omega, rho * omega, np.zeros_like(x)), phase, table,
+                     list(scene.phases), np.array(walls), probes, np.array([lo, lo]),
+                     np.array([hi, hi]), p0, float("nan"),
+                     extra={"area_factor": AREA_FACTOR[g["symmetry"]]})
+
+    # ------------------------------------------------------------ outputs
+    def outputs(self, scene, result) -> dict:
+        """pocket_pressure(time) and pocket_radius(time) from the pocket phase's
+        recorded volume and mean pressure."""
+        import numpy as np
+        k = list(result.phase_names).index("pocket")
+        area = AREA_FACTOR[scene.data["geometry"]["symmetry"]] * result.phase_volume[k]
+        return {
+            "pocket_pressure": ("Pa", "volume-weighted mean absolute pressure of the pocket gas",
+                                result.phase_pressure[k].copy()),
+            "pocket_radius": ("m", "equivalent radius sqrt(A/pi) of the pocket gas area A "
+                                   "(full disc)", np.sqrt(area / np.pi)),
+        }
+
+    def reference(self, scene):
+        return None          # no first-peak reference; see summary() and reference_model()
+
+    def reference_model(self, scene, ds=None):
+        """The Rayleigh-Plesset problem (pocket_theory.Pocket); with a run's
+        Dataset, started from the SPH's initial pocket and liquid areas."""
+        pk = _pocket(scene)
+        if ds is None:
+            return pk
+        import dataclasses
+        f = AREA_FACTOR[scene.data["geometry"]["symmetry"]]
+        names = [str(n) for n in ds["phase_name"].values]
+        vol = ds["phase_volume"].values[:, 0] * f
+        R0 = math.sqrt(vol[names.index("pocket")] / math.pi)
+        S0 = math.sqrt((vol[names.index("pocket")] + vol[names.index("liquid")]) / math.pi)
+        return dataclasses.replace(pk, R0=R0, S0=S0)
+
+    def summary(self, ds, scene):
+        """Pocket cycle against the reference: first maximum of the radius, the
+        pocket pressure there, the time back at the first minimum (period),
+        their errors; the void diagnostics' extremes."""
+        import numpy as np
+
+        from sphimpact.pocket_theory import solve
+        if "pocket_radius" not in ds:
+            return {}
+        t = np.asarray(ds["time"].values, dtype=float)
+        R = np.asarray(ds["pocket_radius"].values, dtype=float)
+        pp = np.asarray(ds["pocket_pressure"].values, dtype=float)
+        out = {"filling_min": float(np.nanmin(ds["filling_min"].values)),
+               "void_particles_max": float(np.nanmax(ds["void_particles"].values)),
+               "void_fraction_max": float(np.nanmax(np.abs(ds["void_fraction"].values)))}
+        pk = self.reference_model(scene, ds)
+        ref = solve(pk, max(float(t[-1]), 1e-12))
+        k_max = _first_extremum(R, +1)
+        if k_max is not None:
+            out.update(R_max=float(R[k_max]), t_R_max=float(t[k_max]),
+                       p_pocket_min=float(pp[k_max]), ref_R_max=ref.R_max,
+                       ref_p_pocket_min=ref.p_min,
+                       R_max_error=float(R[k_max]) / ref.R_max - 1.0,
+                       p_pocket_min_error=float(pp[k_max]) / ref.p_min - 1.0)
+            k_min = _first_extremum(R[k_max:], -1)
+            if k_min is not None:
+                out.update(period=float(t[k_max + k_min]), ref_period=ref.period,
+                           period_error=float(t[k_max + k_min]) / ref.period - 1.0)
+        return out
+
+
+def _pocket(scene):
+    from sphimpact.pocket_theory import Pocket
+    g = scene.data["geometry"]
+    ph = scene.data["phases"]
+    gas, liquid, pocket = ph["gas"], ph["liquid"], ph["pocket"]
+    return Pocket(R0=g["pocket_radius"], S0=g["liquid_radius"], area_tank=g["tank_size"] ** 2,
+                  rho=liquid["rho0"], p_pocket=scene.data["pocket"]["pressure"],
+                  p0=gas["rho0"] * gas["c0"] ** 2 / gas["gamma"], gamma=gas["gamma"],
+                  gamma_pocket=pocket["gamma"])
+
+
+def _first_extremum(v, sign):
+    """Index of the first local maximum (sign +1) or minimum (-1) of v after
+    its start, ignoring wiggles below 1e-3 of the range; None if there is none."""
+    import numpy as np
+    v = sign * np.asarray(v, dtype=float)
+    if v.size < 3:
+        return None
+    tol = 1e-3 * (np.nanmax(v) - np.nanmin(v) or 1.0)
+    best = 0
+    for k in range(1, v.size):
+        if v[k] > v[best]:
+            best = k
+        elif v[best] - v[k] > tol:
+            return best if best > 0 else None
+    return None
+
+
+CASE = GasPocket2D()

@@ -1,0 +1,117 @@
+"""Report sections of the 2D entrapped gas pocket (docs/METHOD.md §8.5, §5.2):
+
+* pocket radius and pressure against time, over the 2D Rayleigh-Plesset
+  model started from each run's own initial areas
+  (``GasPocket2D.reference_model``), with the first maximum of the radius,
+  the pocket pressure there and the period (``GasPocket2D.summary``);
+* void diagnostics: void-flagged particles, the global volume balance and
+  the minimum filling ratio against time.
+"""
+from __future__ import annotations
+
+
+import numpy as np
+import pandas as pd
+
+from sphimpact.report.builder import Sweep
+from sphimpact.report.common import _esc, _Figures, _html_table
+
+
+def _series(sweep: Sweep, run) -> dict:
+    """The run's pocket and void series (cached on the run)."""
+    if "pocket" in run.cache:
+        return run.cache["pocket"]
+    from sphimpact.io.store import read_run
+    ds = read_run(sweep.path / str(run.row["file"]))
+    d = {v: np.asarray(ds[v].values, dtype=float)
+         for v in ("time", "pocket_radius", "pocket_pressure", "void_particles", "void_fraction",
+                   "filling_min") if v in ds}
+    d["ref"] = run.scene.case.reference_model(run.scene, ds)
+    d["summary"] = run.scene.case.summary(ds, run.scene)
+    ds.close()
+    run.cache["pocket"] = d
+    return d
+
+
+def section_pocket(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
+    from sphimpact.pocket_theory import solve
+    runs = [r for r in runs if "pocket_radius" in _series(sweep, r)]
+    if not runs:
+        return None
+    fig = figs.figure(8.0, 5.6)
+    ax_r, ax_p = fig.subplots(2, 1, sharex=True)
+    rows = []
+    for k, r in enumerate(runs):
+        d = _series(sweep, r)
+        colour = f"C{k % 10}"
+        ref = solve(d["ref"], float(d["time"][-1]), n=1501)
+        ax_r.plot(d["time"], d["pocket_radius"], color=colour, lw=1.6, label=f"{r.name} (SPH)")
+        ax_r.plot(ref.t, ref.R, color=colour, ls="--", lw=1.0, label=f"{r.name} (model)")
+        ax_p.plot(d["time"], d["pocket_pressure"] / 1e3, color=colour, lw=1.6)
+        ax_p.plot(ref.t, ref.p_gas / 1e3, color=colour, ls="--", lw=1.0)
+        rows.append({"case": r.name, "dx_m": r.dx, **d["summary"]})
+    ax_p.axhline(runs[0].p0 / 1e3, color="0.5", lw=0.8, ls=":")
+    ax_r.set_ylabel("pocket radius  [m]")
+    ax_p.set_ylabel("pocket pressure  [kPa]")
+    ax_p.set_xlabel("time  [s]")
+    for ax in (ax_r, ax_p):
+        ax.grid(True, alpha=0.3)
+    fig.legend(fontsize=7.5, loc="outside lower center", ncol=4)
+    out = ["<p>Equivalent radius &radic;(A/&pi;) of the pocket gas area A (full disc) and its "
+           "volume-weighted mean pressure, SPH (solid) against the 2D Rayleigh&ndash;Plesset "
+           "model (dashed) started from the run's own initial pocket and liquid areas; dotted: "
+           "p0. The pocket expands below p0 and recompresses.</p>",
+           figs.save_fig(fig, "pocket_cycles", "pocket radius and pressure",
+                         "Pocket radius and pressure against time: SPH (solid), "
+                         "Rayleigh&ndash;Plesset model (dashed).")]
+    table = pd.DataFrame(rows)
+    rel = figs.save_csv(table, "pocket_summary")
+    out.append(f'<p>First maximum of the radius, the pocket pressure there and the period '
+               f'(back at the first minimum), against the model: '
+               f'<a href="{_esc(rel)}">pocket_summary.csv</a>.</p>')
+    out.append(_html_table(table, {"case": "case", "dx_m": "dx [m]", "R_max": "R max [m]",
+                                   "ref_R_max": "model [m]", "R_max_error": "error",
+                                   "p_pocket_min": "p at R max [Pa]",
+                                   "ref_p_pocket_min": "model [Pa]",
+                                   "p_pocket_min_error": "error", "period": "period [s]",
+                                   "ref_period": "model [s]", "period_error": "error"}))
+    return "\n".join(out)
+
+
+def section_void(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
+    runs = [r for r in runs if "void_particles" in _series(sweep, r)]
+    if not runs:
+        return None
+    fig = figs.figure(8.0, 6.0)
+    axs = fig.subplots(3, 1, sharex=True)
+    rows = []
+    for k, r in enumerate(runs):
+        d = _series(sweep, r)
+        for ax, v in zip(axs, ("void_particles", "void_fraction", "filling_min")):
+            ax.plot(d["time"], d[v], color=f"C{k % 10}", lw=1.2, label=r.name if v ==
+                    "void_particles" else None)
+        rows.append({"case": r.name, "void_particles_max": float(np.nanmax(d["void_particles"])),
+                     "void_fraction_max": float(np.nanmax(np.abs(d["void_fraction"]))),
+                     "filling_min": float(np.nanmin(d["filling_min"]))})
+    for ax, lab in zip(axs, ("void-flagged particles", "void fraction", "min filling ratio")):
+        ax.set_ylabel(lab, fontsize=8)
+        ax.grid(True, alpha=0.3)
+    axs[-1].set_xlabel("time  [s]")
+    fig.legend(fontsize=7.5, loc="outside lower center", ncol=4)
+    table = pd.DataFrame(rows)
+    rel = figs.save_csv(table, "pocket_void")
+    return "\n".join([
+        "<p>Void diagnostics (docs/METHOD.md &sect;3.4): particles away from walls and the "
+        "interface whose position divergence is below 0.75 d (an incomplete neighbourhood: a "
+        "hole), the void fraction 1 &minus; &Sigma;&omega;/(domain area) and the minimum "
+        "filling ratio. A void cavity shows in all three.</p>",
+        figs.save_fig(fig, "pocket_void", "void diagnostics",
+                      "Void-flagged particles, void fraction and minimum filling ratio against "
+                      "time."),
+        f'<p><a href="{_esc(rel)}">pocket_void.csv</a>:</p>',
+        _html_table(table, {"case": "case", "void_particles_max": "max flagged",
+                            "void_fraction_max": "max |void fraction|",
+                            "filling_min": "min filling"})])
+
+
+__all__ = ["section_pocket", "section_void"]

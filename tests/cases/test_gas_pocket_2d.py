@@ -1,0 +1,118 @@
+"""The 2D entrapped gas pocket (cases/gas_pocket_2d.py, docs/METHOD.md §8.5):
+its initial state, its key checks, its outputs, and one expansion-compression
+cycle against the 2D Rayleigh-Plesset model (sphimpact/pocket_theory.py)
+without a void cavity."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from sphimpact.config.scene import load_scene
+from sphimpact.engine.driver import simulate
+from sphimpact.engine.state import StateLayout
+from sphimpact.errors import InputError
+from sphimpact.io.store import read_run, write_run
+from sphimpact.pocket_theory import solve
+
+# dx = 0.25 m: 1,600 particles in the quadrant, the pocket 4 particles in
+# radius. Liquid c0 = 300 m/s instead of 1,500: 5 times fewer steps, and the
+# liquid stays incompressible for the pocket (the annulus' acoustic frequency
+# c/(S - R) = 75 Hz is 40 times the pocket's 1.8 Hz); the scheme's damping is
+# smaller than at 1,500 m/s (docs/METHOD.md §8.5).
+COARSE = ["numerics.dx=0.25", "phases.liquid.c0=300"]
+
+
+def test_initial_state():
+    sc = load_scene("gas_pocket_2d", COARSE)
+    s = sc.case.build(sc)
+    lay = StateLayout(2)
+    x, omega = s.y[lay.x], s.y[lay.omega]
+    assert s.y.shape[1] == sc.case.particle_count(sc.data) == 40 * 40
+    names = s.phase_names
+    r = np.hypot(*x)
+    pocket = s.phase == names.index("pocket")
+    liquid = s.phase == names.index("liquid")
+    assert np.all(r[pocket] < 1.0) and np.all(r[~pocket] >= 1.0)
+    assert np.all((r[liquid] >= 1.0) & (r[liquid] < 5.0))
+    # lattice areas of the quarter discs: within one ring of cells (pi R dx / 2)
+    for sel, area, R in ((pocket, math.pi / 4, 1.0), (pocket | liquid, 25 * math.pi / 4, 5.0)):
+        assert abs(omega[sel].sum() - area) < math.pi * R * 0.25 / 2
+    # pressures from the densities: the pocket at pocket.pressure, the rest at p0
+    from sphimpact.physics.eos import eos_pressure
+    rho = s.y[lay.mass] / omega
+    p = np.array([eos_pressure(rho[i], *s.eos[s.phase[i], :4]) for i in range(rho.size)])
+    assert np.allclose(p[pocket], sc.get("pocket.pressure"), rtol=1e-12)
+    assert np.allclose(p[~pocket], s.p0, rtol=1e-12)
+    assert np.all(s.y[lay.momentum] == 0.0)
+    full = load_scene("gas_pocket_2d", COARSE + ['geometry.symmetry="none"'])
+    assert full.case.build(full).y.shape[1] == 4 * s.y.shape[1]
+
+
+@pytest.mark.parametrize("override, field", [
+    ("geometry.pocket_radius=5", "geometry.pocket_radius"),
+    ("geometry.liquid_radius=10", "geometry.liquid_radius"),
+    ("numerics.dx=0.3", "numerics.dx"),
+    ('geometry.symmetry="half"', "geometry.symmetry"),
+    ("pocket.pressure=-1", "pocket.pressure"),
+    ("numerics.dx=0.5", "numerics.dx"),     # 2 particles across the pocket radius
+])
+def test_bad_keys_are_refused(override, field):
+    with pytest.raises(InputError) as exc:
+        load_scene("gas_pocket_2d", [override])
+    assert exc.value.field == field
+    if override == "numerics.dx=0.5":
+        assert "geometry.pocket_radius" in str(exc.value)
+
+
+def test_reference_model_of_the_scene():
+    sc = load_scene("gas_pocket_2d")
+    pk = sc.case.reference_model(sc)
+    assert (pk.R0, pk.S0, pk.area_tank) == (1.0, 5.0, 400.0)
+    assert pk.p_pocket == pytest.approx(2 * pk.p0, rel=1e-12)
+
+
+@pytest.fixture(scope="module")
+def cycle(tmp_path_factory):
+    """One expansion-compression cycle (0.6 s, ~960 steps; ~1-2 min on one
+    core plus the compile of the 2D effect set without gravity)."""
+    sc = load_scene("gas_pocket_2d", COARSE + ["numerics.t_end=0.6",
+                                              "output.snapshot_every=0.3"])
+    path = write_run(simulate(sc), tmp_path_factory.mktemp("pocket") / "pocket.nc")
+    return sc, read_run(path)
+
+
+def test_outputs_are_the_pocket_phase_series(cycle):
+    sc, ds = cycle
+    k = [str(n) for n in ds["phase_name"].values].index("pocket")
+    assert ds["pocket_pressure"].attrs["units"] == "Pa"
+    assert ds["pocket_radius"].attrs["units"] == "m"
+    # t = 0: the uniform pocket pressure, the lattice area of the quarter disc x 4
+    assert ds["pocket_pressure"].values[0] == pytest.approx(sc.get("pocket.pressure"), rel=1e-12)
+    area = 4 * ds["phase_volume"].values[k, 0]
+    assert ds["pocket_radius"].values[0] == pytest.approx(math.sqrt(area / math.pi), rel=1e-14)
+    assert np.array_equal(ds["pocket_pressure"].values, ds["phase_pressure"].values[k])
+
+
+def test_one_cycle_against_rayleigh_plesset_without_void(cycle):
+    """Observed at dx = 0.25 m (4 particles in the pocket radius): period
+    +0.2 %, first maximum of the radius -3.9 %, pocket pressure there +11.7 %
+    (the scheme's numerical damping: the undamped model overshoots more);
+    no void-flagged particle, filling ratio >= 0.957, mass to round-off."""
+    sc, ds = cycle
+    s = sc.case.summary(ds, sc)
+    ref = solve(sc.case.reference_model(sc, ds), 0.6)
+    assert s["ref_period"] == pytest.approx(ref.period, rel=1e-9)
+    # tolerances: the observed errors with a margin for the coarse resolution
+    assert abs(s["period_error"]) < 0.02
+    assert abs(s["R_max_error"]) < 0.08
+    assert abs(s["p_pocket_min_error"]) < 0.2
+    # the pocket did expand below p0 and recompress: a real cycle
+    assert s["p_pocket_min"] < 0.7 * float(ds.attrs["p0"])
+    assert s["R_max"] > 1.4
+    # no void cavity: no flagged particle, the kernel sum stays near 1
+    assert np.nanmax(ds["void_particles"].values) == 0
+    assert np.nanmin(ds["filling_min"].values) > 0.9
+    m = ds["phase_mass"].values
+    assert np.max(np.abs(m / m[:, :1] - 1)) < 1e-12       # SPH-ALE: exact to round-off
