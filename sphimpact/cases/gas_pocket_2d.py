@@ -68,9 +68,7 @@ class GasPocket2D(Case):
 
     def describe(self, data):
         from sphimpact.pocket_theory import linear_frequency
-        from types import SimpleNamespace
-        pk = _pocket(SimpleNamespace(data=data))
-        w = linear_frequency(pk)
+        w = linear_frequency(_pocket(data))
         return [f"Rayleigh-Plesset linear period {2 * math.pi / w:.4g} s "
                 f"(omega = {w:.4g} rad/s)"]
 
@@ -128,7 +126,7 @@ class GasPocket2D(Case):
     def reference_model(self, scene, ds=None):
         """The Rayleigh-Plesset problem (pocket_theory.Pocket); with a run's
         Dataset, started from the SPH's initial pocket and liquid areas."""
-        pk = _pocket(scene)
+        pk = _pocket(scene.data)
         if ds is None:
             return pk
         import dataclasses
@@ -170,13 +168,14 @@ class GasPocket2D(Case):
         return out
 
 
-def _pocket(scene):
+def _pocket(data):
+    """The Rayleigh-Plesset problem of a resolved scene's data (full disc)."""
     from sphimpact.pocket_theory import Pocket
-    g = scene.data["geometry"]
-    ph = scene.data["phases"]
+    g = data["geometry"]
+    ph = data["phases"]
     gas, liquid, pocket = ph["gas"], ph["liquid"], ph["pocket"]
     return Pocket(R0=g["pocket_radius"], S0=g["liquid_radius"], area_tank=g["tank_size"] ** 2,
-                  rho=liquid["rho0"], p_pocket=scene.data["pocket"]["pressure"],
+                  rho=liquid["rho0"], p_pocket=data["pocket"]["pressure"],
                   p0=gas["rho0"] * gas["c0"] ** 2 / gas["gamma"], gamma=gas["gamma"],
                   gamma_pocket=pocket["gamma"])
 
