@@ -391,9 +391,9 @@ def _page(sweeps, body: list) -> str:
             f"<title>sphimpact report: {_esc(names)}</title>\n"
             f"<style>{_CSS}</style>\n</head>\n<body>\n"
             f"<h1>sphimpact report: {_esc(names)}</h1>\n"
-            "<p>Two-phase SPH liquid-impact runs against the semi-analytic piston model "
-            "(Guilcher et al., ISOPE 2010; docs/METHOD.md &sect;4, &sect;5, &sect;8). Pressures are at the "
-            "bottom wall probe; p<sub>0</sub> is the initial (ullage) pressure; S = "
+            "<p>Two-phase SPH liquid-impact runs (Guilcher et al., ISOPE 2010) against the "
+            "references of their scene kinds (docs/METHOD.md &sect;4, &sect;5, &sect;8). Pressures are "
+            "absolute unless marked gauge; p<sub>0</sub> is the initial (ullage) pressure; S = "
             "&rho;<sub>l</sub> g h/p<sub>0</sub>; PFS/CFS: partial/complete Froude scaling at "
             f"1:&lambda;. Built by sphimpact {_esc(__version__)}.</p>\n"
             f"<nav><ul>{toc}</ul></nav>\n" + "\n".join(body) + "\n</body>\n</html>\n")
