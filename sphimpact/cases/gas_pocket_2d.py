@@ -103,8 +103,7 @@ class GasPocket2D(Case):
                   Probe("tank_wall", np.array([hi, 0.0]), -e0)]
         return Setup(pack_state(x, omega, rho * omega, np.zeros_like(x)), phase, table,
                      list(scene.phases), np.array(walls), probes, np.array([lo, lo]),
-                     np.array([hi, hi]), p0, float("nan"),
-                     extra={"area_factor": AREA_FACTOR[g["symmetry"]]})
+                     np.array([hi, hi]), p0, float("nan"))
 
     # ------------------------------------------------------------ outputs
     def outputs(self, scene, result) -> dict:

@@ -22,13 +22,15 @@ def _series(sweep: Sweep, run) -> dict:
     if "pocket" in run.cache:
         return run.cache["pocket"]
     from sphimpact.io.store import read_run
-    ds = read_run(sweep.path / str(run.row["file"]))
-    d = {v: np.asarray(ds[v].values, dtype=float)
-         for v in ("time", "pocket_radius", "pocket_pressure", "void_particles", "void_fraction",
-                   "filling_min") if v in ds}
-    d["ref"] = run.scene.case.reference_model(run.scene, ds)
-    d["summary"] = run.scene.case.summary(ds, run.scene)
-    ds.close()
+    ds = read_run(sweep.path / str(run.row["file"]), load=False)   # the series, not the snapshots
+    try:
+        d = {v: np.asarray(ds[v].values, dtype=float)
+             for v in ("time", "pocket_radius", "pocket_pressure", "void_particles",
+                       "void_fraction", "filling_min") if v in ds}
+        d["ref"] = run.scene.case.reference_model(run.scene, ds)
+        d["summary"] = run.scene.case.summary(ds, run.scene)
+    finally:
+        ds.close()
     run.cache["pocket"] = d
     return d
 

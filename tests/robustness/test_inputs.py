@@ -87,7 +87,7 @@ def test_empty_output_name_is_refused(sphimpact, tmp_path, one_error_line):
     assert list(tmp_path.iterdir()) == []
 
 
-@pytest.mark.parametrize("name", ["../../x", "/tmp/x", "a/b", ".hidden", ""])
+@pytest.mark.parametrize("name", ["../../x", "/abs/x", "a/b", ".hidden", ""])
 def test_campaign_name_cannot_leave_sweeps(sphimpact, tmp_path, one_error_line, name):
     camp = tmp_path / "c.toml"
     camp.write_text(f'[campaign]\nname = "{name}"\n[[case]]\nname = "A"\n')
