@@ -125,7 +125,7 @@ class Engine:
     def allocate(self, phase):
         """Particle arrays for the particles of ``phase`` (their phase ids):
         a Verlet list to be built, the work arrays, the control block."""
-        self.phase = np.ascontiguousarray(phase, dtype=np.int64)
+        self.phase = np.array(phase, dtype=np.int64)   # (a copy: the stepper re-sorts it)
         self.n = n = self.phase.shape[0]
         d = self.d
         self.nl = empty_neighbour_list(d, n)  # Verlet list, kept between calls
@@ -256,17 +256,27 @@ class Engine:
         except DEGENERATE:
             return NON_FINITE, -1
         status, bad = int(self.ctl.status[0]), int(self.ctl.bad[0])
+        if bad >= 0:
+            bad = int(self.ws.order[bad])      # the particle's initial index
         if status == 0 and interrupted is not None and interrupted():
             return INTERRUPTED, -1
         return status, bad
 
     def snapshot(self, y):
-        return snapshot_fields(y, self.phase, self.params.eos, self.eta)
+        """The fields of the state y, each particle at its initial index (the
+        stepper stores them in cell order: ws.order)."""
+        snap = snapshot_fields(y, self.phase, self.params.eos, self.eta)
+        order = self.ws.order
+        for k, v in snap.items():
+            out = np.empty_like(v)
+            out[order] = v
+            snap[k] = out
+        return snap
 
     def final_void(self, y):
         """(min filling ratio, void-flagged particles) of the state y."""
         self.rhs(y)
-        return self.filling_min, float(self.ws.fillmin[1])
+        return self.filling_min, float(self.ws.void_count[0])
 
     def finish(self):
         """Attributes of the run from the engine."""

@@ -77,6 +77,25 @@ def _keep_pair(i, j, x, h_i, xj, hj, jj, pi, pj, rr, ee, ff, k, d):
 
 
 @njit(cache=True)
+def count_kept(cij, c0, c1, x, h, d):
+    """How many of the fluid-fluid candidates [c0, c1) are inside the support
+    (the test of _keep_pair, for the threaded pass of engine/threads.py)."""
+    nk = 0
+    for c in range(c0, c1):
+        i = cij[0, c]
+        j = cij[1, c]
+        r2 = 0.0
+        for a in range(d):
+            dxa = x[a, j] - x[a, i]
+            r2 += dxa * dxa
+        hij = 0.5 * (h[i] + h[j])
+        rc = SUPPORT * hij
+        if not (r2 >= rc * rc or r2 == 0.0):     # exactly _keep_pair's test (NaN kept)
+            nk += 1
+    return nk
+
+
+@njit(cache=True)
 def fluid_pair_geometry(cij, c0, c1, x, h, pi, pj, rr, ee, ff, k, dtag):
     """Keep the fluid-fluid candidates [c0, c1) inside the support,
     0 < r < 2 h_ij; write (i, j, r, e, F) from slot k on; return the next slot."""
@@ -347,6 +366,89 @@ def build_neighbour_list(x, h, phase, gsrc, gwall, xg, skin, cap, nbuild):
                          np.empty((d, ng)), np.empty((d, ng)), np.empty((d, ng)),
                          np.zeros(ng, np.int8))
 
+
+
+# ---------------------------------------------------------------------------
+# Cell order of the particles (memory locality)
+# ---------------------------------------------------------------------------
+
+@njit(cache=True)
+def cell_order(x, width):
+    """The permutation that stores particles in cell order: perm[k] is the
+    particle to put at row k, for cells of the given width over the bounding
+    box, cells numbered with axis 0 fastest as in the candidate search, a
+    stable counting sort (particles of one cell keep their relative order).
+    Neighbours then sit in nearby rows, so a pair loop reads particle data
+    from a few cache-resident stretches instead of all over the arrays."""
+    d = x.shape[0]
+    n = x.shape[1]
+    lo = np.empty(d)
+    ncell = np.empty(d, np.int64)
+    inv_w = np.empty(d)
+    if not (width > 0.0 and width < np.inf):
+        width = 1.0                        # (a failing state: any order will do)
+    max_axis = int((8.0 * n + 64.0) ** (1.0 / d)) + 1    # as in the candidate search
+    for a in range(d):
+        mn = np.inf
+        mx = -np.inf
+        for i in range(n):
+            if x[a, i] < mn:
+                mn = x[a, i]
+            if x[a, i] > mx:
+                mx = x[a, i]
+        if not (mn <= mx and mx - mn < np.inf):
+            mn = 0.0
+            mx = 0.0
+        lo[a] = mn
+        w = width
+        if (mx - mn) / width >= max_axis - 1:
+            w = (mx - mn) / (max_axis - 1)
+        inv_w[a] = 1.0 / w
+        ncell[a] = int((mx - mn) * inv_w[a]) + 1
+    key = np.empty(n, np.int64)
+    total = 1
+    for a in range(d):
+        total *= ncell[a]
+    count = np.zeros(total + 1, np.int64)
+    for i in range(n):
+        idx = 0
+        stride = 1
+        for a in range(d):
+            t = (x[a, i] - lo[a]) * inv_w[a]
+            ca = int(t) if t >= 0.0 and t < ncell[a] else (ncell[a] - 1 if t >= ncell[a] else 0)
+            idx += ca * stride
+            stride *= ncell[a]
+        key[i] = idx
+        count[idx + 1] += 1
+    for cidx in range(total):
+        count[cidx + 1] += count[cidx]
+    perm = np.empty(n, np.int64)
+    for i in range(n):
+        perm[count[key[i]]] = i
+        count[key[i]] += 1
+    return perm
+
+
+@njit(cache=True)
+def reorder_particles(perm, y, phase, order, v0, scratch):
+    """Apply perm to the particle columns of y, phase, order and v0 (in place;
+    scratch: a (rows, n) work array of y's shape)."""
+    n = y.shape[1]
+    for r in range(y.shape[0]):
+        for k in range(n):
+            scratch[r, k] = y[r, perm[k]]
+    y[:, :] = scratch
+    for r in range(v0.shape[0]):
+        for k in range(n):
+            scratch[r, k] = v0[r, perm[k]]
+        for k in range(n):
+            v0[r, k] = scratch[r, k]
+    tmp = phase.copy()
+    for k in range(n):
+        phase[k] = tmp[perm[k]]
+    tmp = order.copy()
+    for k in range(n):
+        order[k] = tmp[perm[k]]
 
 
 # ---------------------------------------------------------------------------

@@ -170,12 +170,15 @@ def empty_neighbour_list(d, n):
 #: Work arrays every effect set has: primitives; RK stage derivatives and
 #: state; the diagnostics column of one step and the probe denominators
 #: (partial sums under MPI); kernel sums, position divergences and the
-#: near-wall/interface marks, with [min kernel sum, void-flagged count]
-#: (physics/shifting.py kernel_sums); the largest speed
-#: per phase (shifting's U_k, given by the driver under MPI); per-thread
-#: derivative rows of the threaded same-phase loop (engine/threads.py).
+#: near-wall/interface marks, the minimum kernel sum ``fillmin`` (1,) and the
+#: void-flagged count ``void_count`` (1,) (physics/shifting.py kernel_sums); the
+#: largest speed per phase (shifting's U_k, given by the driver under MPI);
+#: per-thread derivative rows of the threaded same-phase loop
+#: (engine/threads.py); ``order``: the initial index of the particle in each
+#: row (the stepper stores particles in cell order, engine/neighbours.py
+#: cell_order; output puts them back).
 _BASE_ARRAYS = ("rho", "u", "p", "c", "h", "ks", "ystage", "col", "pden", "fill", "divr",
-                "near", "fillmin", "umax", "tbuf")
+                "near", "fillmin", "void_count", "umax", "tbuf", "order")
 _EFFECT_ARRAYS = tuple((e.name, a) for e in EFFECTS for a in e.arrays)
 
 Workspace = namedtuple("Workspace", list(_BASE_ARRAYS) + [a.name for _, a in _EFFECT_ARRAYS])
@@ -194,8 +197,8 @@ def workspace(d, n, n_stages, n_col, n_phase, n_probe, effects, n_threads, prim=
     nt = n_threads if n_threads > 1 else 0
     base = prim + (np.empty((n_stages, nr, n)), np.empty((nr, n)), np.empty(max(n_col, 0)),
                    np.zeros(n_probe if partial_probes else 0), np.empty(n), np.empty(n),
-                   np.zeros(n, np.int8), np.full(2, np.nan),
-                   np.zeros(n_phase), np.zeros((nt, nr, n)))
+                   np.zeros(n, np.int8), np.full(1, np.nan), np.full(1, np.nan),
+                   np.zeros(n_phase), np.zeros((nt, nr, n)), np.arange(n, dtype=np.int64))
     active = set(effects)
     extra = []
     for name, arr in _EFFECT_ARRAYS:

@@ -1,6 +1,10 @@
 """The compiled stepper: one stepping loop (RK stages of engine/integrator.py
 over the right-hand side L(Y) of docs/METHOD.md §2), assembled per effect set.
 
+At a step start, when the Verlet list has expired, the particles are re-sorted
+into cell order (engine/neighbours.py cell_order; ws.order keeps each row's
+initial index for output) so that the rebuilt list pairs nearby rows.
+
 One stage, out = L(ys), effect by effect (physics/effects.py):
 
     1. primitives rho, u, p, c, h of ys (engine/state.py)
@@ -58,12 +62,15 @@ import numpy as np
 
 from sphimpact.engine.diagnostics import DT_COLLAPSE, record
 from sphimpact.engine.neighbours import (C_MIXED, C_SAME, C_WALL_OTHER, C_WALL_SAME,
-                                         VERLET_SKIN, build_neighbour_list,
-                                         fluid_pair_geometry, verlet_check, wall_pair_geometry)
+                                         VERLET_SKIN, build_neighbour_list, cell_order,
+                                         fluid_pair_geometry, reorder_particles, verlet_check,
+                                         wall_pair_geometry)
 from sphimpact.engine.rk import acoustic_time_step, rk_update, stage_state
 from sphimpact.engine.state import particle_fields, primitives, start_derivative
-from sphimpact.engine.threads import (reduce_particles, reduce_rows, same_phase_threaded,
-                                      sums_threaded, thread_count)
+from sphimpact.engine.threads import (geometry_threaded, pair_vectors_threaded,
+                                      reduce_particles, reduce_rows, reduce_vectors,
+                                      same_phase_threaded, shifting_threaded, sums_threaded,
+                                      thread_count)
 from sphimpact.jit import variant
 from sphimpact.physics import fluxes as F
 from sphimpact.physics.effects import EFFECT_NAMES
@@ -74,7 +81,8 @@ from sphimpact.physics.muscl import apply_correction, same_phase_sums_fluid, sam
 from sphimpact.physics.renormalisation import (invert_moments, moments_fluid, moments_wall,
                                                pair_vectors_fluid, pair_vectors_plain_range,
                                                pair_vectors_wall)
-from sphimpact.physics.shifting import kernel_sums, phase_speed_max, shifting_velocity
+from sphimpact.physics.shifting import (kernel_sums, phase_speed_max, shifting_finish,
+                                        shifting_gradient_same)
 from sphimpact.physics.walls import ghost_list, ghost_positions, update_ghosts
 
 MODE_ADVANCE, MODE_RHS, MODE_DT = 0, 1, 2
@@ -153,6 +161,17 @@ def stepper(sw: Switches):
                                                  and t < ctl.t_end[0] * (1.0 - 1e-12)
                                                  and nstep + 1 < cap and nstep < last_step):
                     break
+                if mode == MODE_ADVANCE and not sync:
+                    # cell order: when the Verlet list has expired, re-sort the
+                    # particles (one process only: under MPI the decomposition
+                    # orders the owned rows) so that the build at this step's
+                    # first stage lists neighbours in nearby rows
+                    xy = particle_fields(y, d)[0]
+                    if not verlet_check(xy, h, nl)[0] and y.shape[1] > 1:
+                        perm = cell_order(xy, SUPPORT * np.max(h))
+                        reorder_particles(perm, y, phase, ws.order, ws.v0s, ystage)
+                        primitives(y, phase, eos, par.eta, rho, u, p, c, h)
+                        nl.x_build[0, 0] = np.inf   # (the list must be rebuilt: rows moved)
                 # the acoustic CFL time step, then each effect's limit
                 if SHIFTING:
                     dt, hmin = acoustic_time_step(h, c, u, ws.v0s, par.cfl, n_own)
@@ -206,8 +225,13 @@ def stepper(sw: Switches):
                 pi, pj, rr, ff, ee, av = nl.pi, nl.pj, nl.r, nl.f, nl.e, nl.a
                 # stage pair ranges: same phase [0, k_s), wall ghosts of the same
                 # phase [k_s, k_ws) and of the other phase [k_ws, k_w), two phases [k_w, k_m)
-                k_s = fluid_pair_geometry(cij, cb[C_SAME], cb[C_SAME + 1], x, h, pi, pj, rr,
-                                          ee, ff, k0, dtag)
+                ntg = thread_count(cb[C_SAME], cb[C_SAME + 1], ws.tbuf.shape[0], par.nthr)
+                if ntg == 1:
+                    k_s = fluid_pair_geometry(cij, cb[C_SAME], cb[C_SAME + 1], x, h, pi, pj, rr,
+                                              ee, ff, k0, dtag)
+                else:
+                    k_s = geometry_threaded(ntg, cij, cb[C_SAME], cb[C_SAME + 1], x, h, pi, pj,
+                                            rr, ee, ff, k0, dtag)
                 k_ws = k_s
                 k_w = k_s
                 if WALLS:
@@ -228,16 +252,26 @@ def stepper(sw: Switches):
                                               nl.g_omega, ws.fill, ws.divr, ws.near, n_own,
                                               dtag)
                     ws.fillmin[0] = cmin
-                    ws.fillmin[1] = nvoid
+                    ws.void_count[0] = nvoid
                     if mode == MODE_ADVANCE:
                         buf[rows.fill, nstep] = cmin
                         buf[rows.void, nstep] = nvoid
                 if SHIFTING:
                     if not sync:
                         phase_speed_max(u, phase, ws.umax)   # U_k (the driver's under MPI)
-                    shifting_velocity(k_s, k_ws, k_w, k_m, pi, pj, rr, ee, ff, h, omega,
-                                      nl.g_h, nl.g_omega, u, phase, ws.umax, par.shift, ws.sgrad,
-                                      ws.sflag, ws.v0s, dtag)
+                    # the same-phase gradient sum on one or nsh threads, then the rest
+                    ws.sgrad.fill(0.0)
+                    nsh = thread_count(k0, k_s, ws.tbuf.shape[0], par.nthr)
+                    if nsh == 1:
+                        shifting_gradient_same(k0, k_s, pi, pj, rr, ee, ff, h, omega, ws.sgrad,
+                                               dtag)
+                    else:
+                        shifting_threaded(nsh, ws.tbuf, k0, k_s, pi, pj, rr, ee, ff, h, omega,
+                                          dtag)
+                        reduce_vectors(ws.tbuf, nsh, ws.sgrad)
+                    shifting_finish(k_s, k_ws, k_w, k_m, pi, pj, rr, ee, ff, h, omega, nl.g_h,
+                                    nl.g_omega, u, phase, ws.umax, par.shift, ws.sgrad, ws.sflag,
+                                    ws.v0s, dtag)
                     v0 = ws.v0s
                     if WALLS:   # the ghosts' transport velocity mirrors the shifted one
                         update_ghosts(x, v0, u, omega, rho, p, c, h, phase, eos, par.walls,
@@ -272,7 +306,11 @@ def stepper(sw: Switches):
                         moments_wall(k_ws, k_w, pi, pj, rr, ee, ff, nl.g_omega, ball, dtag)
                     moments_fluid(k_w, k_m, pi, pj, rr, ee, ff, omega, ball, dtag)
                     invert_moments(ball, dtag)
-                    pair_vectors_fluid(k0, k_s, pi, pj, ee, ff, ball, av, dtag)
+                    ntv = thread_count(k0, k_s, ws.tbuf.shape[0], par.nthr)
+                    if ntv == 1:
+                        pair_vectors_fluid(k0, k_s, pi, pj, ee, ff, ball, av, dtag)
+                    else:
+                        pair_vectors_threaded(ntv, k0, k_s, pi, pj, ee, ff, ball, av, dtag)
                     if WALLS:
                         pair_vectors_wall(k_s, k_w, pi, pj, ee, ff, ball, nl.g_src, av, dtag)
                     pair_vectors_fluid(k_w, k_m, pi, pj, ee, ff, ball, av, dtag)

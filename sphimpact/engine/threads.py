@@ -14,16 +14,25 @@ exactly as in the serial loop; only the summation order changes, so the
 result equals the serial one to round-off, and it is the same bit for bit for
 a given thread count (static chunks, fixed reduction order).
 
+Passes that write per pair only (the pair geometry, the renormalised pair
+vectors) need no copies: ``geometry_threaded`` counts what each chunk of
+candidates keeps and then writes each chunk from its offset, so every pair
+lands in the slot of the serial pass (bit for bit the same).
+
 The thread count is numba's (``NUMBA_NUM_THREADS``, ``numba.set_num_threads``,
 ``sphimpact run --threads``); with one thread, or fewer than ``MIN_PAIRS``
 pairs, the loop writes its outputs directly (no buffers, no reduction).
 """
 import numba
+import numpy as np
 from numba import njit, prange
 
+from sphimpact.engine.neighbours import count_kept, fluid_pair_geometry
 from sphimpact.engine.state import particle_fields
 from sphimpact.physics.fluxes import same_phase
 from sphimpact.physics.muscl import same_phase_sums_fluid
+from sphimpact.physics.renormalisation import pair_vectors_fluid
+from sphimpact.physics.shifting import shifting_gradient_same
 
 MIN_PAIRS = 50000   # below this the buffers and the thread start-up cost more than they save
 
@@ -104,3 +113,55 @@ def sums_threaded(nt, tbm, tbg, k0, k1, pi, pj, rr, ee, ff, omega, p, u, dtag):
         _zero(tbm[th])
         _zero(tbg[th])
         same_phase_sums_fluid(a, b, pi, pj, rr, ee, ff, omega, p, u, tbm[th], tbg[th], dtag)
+
+
+@njit(cache=True, parallel=True)
+def reduce_vectors(buf, nt, out):
+    """out[a, i] += sum_t buf[t, a, i] for the rows a of out (thread order)."""
+    n = out.shape[1]
+    for i in prange(n):
+        for t in range(nt):
+            for a in range(out.shape[0]):
+                out[a, i] += buf[t, a, i]
+
+
+@njit(cache=True, parallel=True)
+def geometry_threaded(nt, cij, c0, c1, x, h, pi, pj, rr, ee, ff, k, dtag):
+    """neighbours.fluid_pair_geometry on nt threads: each thread counts the
+    pairs its chunk of the candidates [c0, c1) keeps, then writes them from
+    its offset; the pairs land in the same slots as in the serial pass (so
+    the result is the serial one bit for bit). Returns the next free slot."""
+    d = dtag.ndim
+    counts = np.zeros(nt + 1, np.int64)
+    for th in prange(nt):
+        a, b = chunk(th, nt, c0, c1)
+        counts[th + 1] = count_kept(cij, a, b, x, h, d)
+    for th in range(nt):
+        counts[th + 1] += counts[th]
+    for th in prange(nt):
+        a, b = chunk(th, nt, c0, c1)
+        fluid_pair_geometry(cij, a, b, x, h, pi, pj, rr, ee, ff, k + counts[th], dtag)
+    return k + counts[nt]
+
+
+@njit(cache=True, parallel=True)
+def pair_vectors_threaded(nt, k0, k1, pi, pj, ee, ff, bmat, av, dtag):
+    """renormalisation.pair_vectors_fluid on nt chunks (each pair writes only
+    its own A_ij: no buffers)."""
+    for th in prange(nt):
+        a, b = chunk(th, nt, k0, k1)
+        pair_vectors_fluid(a, b, pi, pj, ee, ff, bmat, av, dtag)
+
+
+@njit(cache=True, parallel=True)
+def shifting_threaded(nt, tbuf, k0, k1, pi, pj, rr, ee, ff, h, omega, dtag):
+    """shifting.shifting_gradient_same on nt threads, chunk th into the first
+    d rows of tbuf[th] (free at this point of the stage), zeroed by its thread."""
+    d = dtag.ndim
+    for th in prange(nt):
+        a, b = chunk(th, nt, k0, k1)
+        g = tbuf[th, :d]
+        for r in range(d):
+            for i in range(g.shape[1]):
+                g[r, i] = 0.0
+        shifting_gradient_same(a, b, pi, pj, rr, ee, ff, h, omega, g, dtag)

@@ -49,6 +49,7 @@ import numpy as np
 
 from sphimpact.engine.assembly import DEGENERATE, Engine, snapshot_fields
 from sphimpact.engine.diagnostics import INTERRUPTED, NON_FINITE, n_record
+from sphimpact.engine.neighbours import cell_order
 from sphimpact.engine.stepper import (AT_DT, AT_STEP, DONE, MODE_ADVANCE, MODE_RHS, NEED_DT,
                                       NEED_HALO, NEED_RECORD, NEED_STATE)
 from sphimpact.physics.effects import effect
@@ -168,11 +169,14 @@ class DecomposedEngine:
         rows = self._rows(y_own, v0_own, phase_own, gid_own)
         got = alltoallv(comm, rows, exchange_plan(
             comm, [np.nonzero(owner == r)[0] for r in range(self.size)]))
-        order = np.argsort(got[-1], kind="stable")        # owned rows by particle id
-        got = got[:, order]
-        self.n_own = no = got.shape[1]
         # halo width from h_max now (all ranks: the same before and after migration)
         hmax = comm.allreduce(float(h_own.max()) if h_own.size else 0.0, MPI.MAX)
+        # owned rows in cell order (memory locality, engine/neighbours.py cell_order;
+        # the particle id travels in the last row, snapshots sort by it)
+        got = got[:, np.argsort(got[-1], kind="stable")]   # (ties within a cell: by id)
+        if got.shape[1] > 1:
+            got = got[:, cell_order(np.ascontiguousarray(got[:d]), SUPPORT * hmax)]
+        self.n_own = no = got.shape[1]
         self.h_cap = (1.0 + H_GROWTH) * hmax
         self.skin = SKIN * hmax
         self.width = self.depth * SUPPORT * self.h_cap + self.skin
@@ -260,7 +264,7 @@ class DecomposedEngine:
         """(min filling ratio, void-flagged particles) over all ranks."""
         from mpi4py import MPI
         return (self.comm.allreduce(float(self.eng.ws.fillmin[0]), MPI.MIN),
-                self.comm.allreduce(float(self.eng.ws.fillmin[1]), MPI.SUM))
+                self.comm.allreduce(float(self.eng.ws.void_count[0]), MPI.SUM))
 
     # ---------------- the driver's interface ----------------
     @property

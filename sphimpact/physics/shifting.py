@@ -107,19 +107,21 @@ def shifting_velocity(k_s, k_ws, k_w, k_m, pi, pj, rr, ee, ff, h, omega, gh, gom
                       phase, umax, coef, grad, flag, v0, dtag):
     """v0 = u + du (see above); umax: U_k per phase (``phase_speed_max``, over
     every particle of the run: under MPI the maximum over all ranks). grad
-    (d, n) and flag (n,) are work arrays."""
+    (d, n) and flag (n,) are work arrays. The same-phase sum
+    (``shifting_gradient_same``) and the rest (``shifting_finish``) are
+    separate passes so that the first can run on threads (engine/threads.py)."""
+    grad[:, :] = 0.0
+    shifting_gradient_same(0, k_s, pi, pj, rr, ee, ff, h, omega, grad, dtag)
+    shifting_finish(k_s, k_ws, k_w, k_m, pi, pj, rr, ee, ff, h, omega, gh, gomega, u, phase,
+                    umax, coef, grad, flag, v0, dtag)
+
+
+@njit(cache=True)
+def shifting_gradient_same(k0, k1, pi, pj, rr, ee, ff, h, omega, grad, dtag):
+    """grad_i += sum_j omega_j f_ij grad_i W_ij over the same-phase pairs
+    [k0, k1) (antisymmetric kernel gradient with the tensile factor f)."""
     d = dtag.ndim
-    n = u.shape[1]
-    for i in range(n):
-        flag[i] = 0
-        for a in range(d):
-            grad[a, i] = 0.0
-    # particles at the phase interface: no shifting
-    for k in range(k_ws, k_m):          # other-phase ghosts, then mixed fluid pairs
-        flag[pi[k]] = 1
-        if k >= k_w:
-            flag[pj[k]] = 1
-    for k in range(0, k_s):             # same phase, antisymmetric kernel gradient
+    for k in range(k0, k1):
         i = pi[k]
         j = pj[k]
         hij = 0.5 * (h[i] + h[j])
@@ -134,6 +136,21 @@ def shifting_velocity(k_s, k_ws, k_w, k_m, pi, pj, rr, ee, ff, h, omega, gh, gom
             gw = ff[k] * ee[a, k]       # grad_i W_ij = F e_ij; grad_j W_ji = -F e_ij
             grad[a, i] += omega[j] * fi * gw
             grad[a, j] -= omega[i] * fj * gw
+
+
+@njit(cache=True)
+def shifting_finish(k_s, k_ws, k_w, k_m, pi, pj, rr, ee, ff, h, omega, gh, gomega, u,
+                    phase, umax, coef, grad, flag, v0, dtag):
+    """The interface flags, the wall-ghost part of grad, then v0 = u + du."""
+    d = dtag.ndim
+    n = u.shape[1]
+    for i in range(n):
+        flag[i] = 0
+    # particles at the phase interface: no shifting
+    for k in range(k_ws, k_m):          # other-phase ghosts, then mixed fluid pairs
+        flag[pi[k]] = 1
+        if k >= k_w:
+            flag[pj[k]] = 1
     for k in range(k_s, k_w):           # wall ghosts of either phase
         i = pi[k]
         g = pj[k]

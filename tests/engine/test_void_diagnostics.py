@@ -45,7 +45,7 @@ def test_a_hole_in_the_liquid_is_flagged_and_shows_in_the_volume_balance():
     removed = _with_hole(setup, (2.5, 4.0), 0.6)
     eng = Engine(sc, setup)
     eng.rhs(setup.y.copy())
-    n_void = int(eng.ws.fillmin[1])
+    n_void = int(eng.ws.void_count[0])
     # the ring of particles around the hole: of the order of its perimeter over dx
     # (2 pi 0.6 / 0.25 = 15 particles per ring), at least one ring, fewer than three
     assert 15 <= n_void <= 3 * 2 * np.pi * 0.6 / 0.25 + 6, n_void
