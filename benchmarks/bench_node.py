@@ -12,7 +12,7 @@ number of RK steps from its initial lattice, with the particles
 on 1 and 2 threads (``--threads``, NUMBA_NUM_THREADS per process), each
 measurement in its own process with a warm numba cache (the JIT load is
 reported apart). With ``--baseline DIR`` (a checkout of an earlier commit,
-e.g. ``git worktree add ../before HEAD~1``) every measurement is also made
+e.g. one made with ``git worktree add``) every measurement is also made
 with that code, alternating, in the same run: the code before the cell-order
 sort keeps the shuffled order, the current code re-sorts the particles into
 cell order at its first Verlet-list build (engine/neighbours.py cell_order).
@@ -107,6 +107,7 @@ def main():
                       f"particle-RHS/s, {r['steps'] * r['stages'] * r['pairs'] / r['wall']:.3g} "
                       f"pairs/s, x{one['wall'] / r['wall']:.2f} over {threads[0]} thread(s), "
                       f"peak RSS {r['rss'] / 2**20:.0f} MiB", flush=True)
+
 
 if __name__ == "__main__":
     main()
