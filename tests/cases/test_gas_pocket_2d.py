@@ -116,3 +116,22 @@ def test_one_cycle_against_rayleigh_plesset_without_void(cycle):
     assert np.nanmin(ds["filling_min"].values) > 0.9
     m = ds["phase_mass"].values
     assert np.max(np.abs(m / m[:, :1] - 1)) < 1e-12       # SPH-ALE: exact to round-off
+
+
+def test_total_energy_never_grows(cycle):
+    """The scheme's energy budget over the cycle: kinetic + internal energy
+    (no gravity) may only fall (the Riemann fluxes dissipate; a step that
+    creates energy would be a numerical instability), and it must fall by a
+    plausible amount only. Observed here (2 p0, dx = 0.25 m, 0.6 s): no step
+    gains energy (largest change -1.6 J/m on E0 = 73.6 kJ/m), 17.6 % lost over
+    the cycle; at 10 p0, dx = 0.125 m: largest change -10 J/m, -4.4 % by the
+    first maximum of the radius (docs/METHOD.md §8.5)."""
+    _, ds = cycle
+    E = ds["kinetic_energy"].values + ds["internal_energy"].values + \
+        ds["potential_energy"].values
+    # round-off of a sum of ~1,600 particle energies of ~E0: 1e-12 E0 per step
+    assert np.max(np.diff(E)) <= 1e-12 * abs(E[0])
+    loss = 1.0 - E[-1] / E[0]
+    # the cycle loses energy (the damping of R_max, -3.9 %: observed 17.6 %),
+    # but not most of it (a bound at ~1.7 times the observed loss)
+    assert 0.0 < loss < 0.3, loss
