@@ -55,16 +55,30 @@ VERLET_SKIN = 0.4
 # ---------------------------------------------------------------------------
 
 @njit(cache=True, inline="always")
-def _keep_pair(i, j, x, h_i, xj, hj, jj, pi, pj, rr, ee, ff, k, d):
-    """Write pair (i, j) at slot k if 0 < r < 2 h_ij (j's position is xj[:, jj]);
-    return the next free slot."""
+def _distance2(x, i, xj, jj, d):
+    """|x_j - x_i|^2 with j's position at xj[:, jj]."""
     r2 = 0.0
     for a in range(d):
         dxa = xj[a, jj] - x[a, i]
         r2 += dxa * dxa
-    hij = 0.5 * (h_i + hj)
+    return r2
+
+
+@njit(cache=True, inline="always")
+def _outside(r2, hij):
+    """The pair is not kept: r >= 2 h_ij, or r = 0 (a NaN distance is kept:
+    the state is failing and the health check reports it)."""
     rc = SUPPORT * hij
-    if r2 >= rc * rc or r2 == 0.0:
+    return r2 >= rc * rc or r2 == 0.0
+
+
+@njit(cache=True, inline="always")
+def _keep_pair(i, j, x, h_i, xj, hj, jj, pi, pj, rr, ee, ff, k, d):
+    """Write pair (i, j) at slot k if 0 < r < 2 h_ij (j's position is xj[:, jj]);
+    return the next free slot."""
+    r2 = _distance2(x, i, xj, jj, d)
+    hij = 0.5 * (h_i + hj)
+    if _outside(r2, hij):
         return k
     r = np.sqrt(r2)
     pi[k] = i
@@ -84,13 +98,7 @@ def count_kept(cij, c0, c1, x, h, d):
     for c in range(c0, c1):
         i = cij[0, c]
         j = cij[1, c]
-        r2 = 0.0
-        for a in range(d):
-            dxa = x[a, j] - x[a, i]
-            r2 += dxa * dxa
-        hij = 0.5 * (h[i] + h[j])
-        rc = SUPPORT * hij
-        if not (r2 >= rc * rc or r2 == 0.0):     # exactly _keep_pair's test (NaN kept)
+        if not _outside(_distance2(x, i, x, j, d), 0.5 * (h[i] + h[j])):
             nk += 1
     return nk
 
@@ -155,6 +163,86 @@ def verlet_check(x, h, nl):
 
 
 @njit(cache=True)
+def cell_grid(x, xg, cs):
+    """The cell grid over the points x (d, n) and xg (d, ng): cells of width
+    >= cs over the bounding box of the finite coordinates, at most
+    ~(8 (n + ng) + 64)^(1/d) per axis (a particle far away, e.g. escaping,
+    makes cells wider, never a huge grid). Returns (lo, 1/width, cells) per axis."""
+    d = x.shape[0]
+    n = x.shape[1]
+    ng = xg.shape[1]
+    lo = np.empty(d)
+    ncell = np.empty(d, np.int64)
+    inv_w = np.empty(d)
+    max_axis = int((8.0 * (n + ng) + 64.0) ** (1.0 / d)) + 1
+    for a in range(d):
+        mn = np.inf
+        mx = -np.inf
+        for i in range(n):
+            if x[a, i] < mn:
+                mn = x[a, i]
+            if x[a, i] > mx:
+                mx = x[a, i]
+        for g in range(ng):
+            if xg[a, g] < mn:
+                mn = xg[a, g]
+            if xg[a, g] > mx:
+                mx = xg[a, g]
+        if not (mn <= mx and mx - mn < np.inf):
+            mn = 0.0
+            mx = 0.0
+        lo[a] = mn - 1e-12
+        ext = mx - lo[a]
+        w = cs
+        if ext / cs >= max_axis - 1:
+            w = ext / (max_axis - 1)
+        inv_w[a] = 1.0 / w
+        ncell[a] = int(ext * inv_w[a]) + 1
+    return lo, inv_w, ncell
+
+
+@njit(cache=True)
+def cell_sort(x, xg, lo, inv_w, ncell):
+    """Counting sort of the points (x, then xg as points n..) by cell of the
+    grid (cell_grid; axis 0 fastest; a non-finite coordinate goes to cell 0):
+    (cell of each point, start slot of each cell (cells + 1), the points in
+    slot order). Stable: the points of one cell keep their index order."""
+    d = x.shape[0]
+    n = x.shape[1]
+    nt = n + xg.shape[1]
+    total = 1
+    for a in range(d):
+        total *= ncell[a]
+    cell_of = np.empty(nt, np.int64)
+    cell_start = np.zeros(total + 1, np.int64)
+    for q in range(nt):
+        idx = 0
+        stride = 1
+        for a in range(d):
+            xa = x[a, q] if q < n else xg[a, q - n]
+            t = (xa - lo[a]) * inv_w[a]
+            if t >= 0.0 and t < ncell[a]:
+                ca = int(t)
+            elif t >= ncell[a]:
+                ca = ncell[a] - 1
+            else:
+                ca = 0                               # (NaN)
+            idx += ca * stride
+            stride *= ncell[a]
+        cell_of[q] = idx
+        cell_start[idx + 1] += 1
+    for cidx in range(total):
+        cell_start[cidx + 1] += cell_start[cidx]
+    fill = cell_start[:total].copy()
+    qs = np.empty(nt, np.int64)
+    for q in range(nt):
+        cidx = cell_of[q]
+        qs[fill[cidx]] = q
+        fill[cidx] += 1
+    return cell_of, cell_start, qs
+
+
+@njit(cache=True)
 def build_neighbour_list(x, h, phase, gsrc, gwall, xg, skin, cap, nbuild):
     """New neighbour list (build number nbuild) at positions x (fluid) and xg
     (the ghosts listed in gsrc/gwall, see walls.ghost_list): the candidate
@@ -181,73 +269,15 @@ def build_neighbour_list(x, h, phase, gsrc, gwall, xg, skin, cap, nbuild):
         if hg[g] > hmax:
             hmax = hg[g]
     cs = 2.0 * hmax + skin          # >= every pair cut-off h_i + h_j + skin
-    # Cells of width >= cs over the bounding box of the finite coordinates,
-    # at most ~ max_cells^(1/d) per axis (a particle far away, e.g. escaping,
-    # makes cells wider, never a huge grid); a non-finite coordinate goes to
-    # cell 0 (its pairs have a NaN distance: the state is already failing).
-    lo = np.empty(d)
-    ncell = np.empty(d, np.int64)
-    inv_w = np.empty(d)
-    max_axis = int((8.0 * nt + 64.0) ** (1.0 / d)) + 1
-    for a in range(d):
-        mn = np.inf
-        mx = -np.inf
-        for i in range(n):
-            if x[a, i] < mn:
-                mn = x[a, i]
-            if x[a, i] > mx:
-                mx = x[a, i]
-        for g in range(ng):
-            if xg[a, g] < mn:
-                mn = xg[a, g]
-            if xg[a, g] > mx:
-                mx = xg[a, g]
-        if not (mn <= mx and mx - mn < np.inf):
-            mn = 0.0
-            mx = 0.0
-        lo[a] = mn - 1e-12
-        ext = mx - lo[a]
-        w = cs
-        if ext / cs >= max_axis - 1:
-            w = ext / (max_axis - 1)
-        inv_w[a] = 1.0 / w
-        ncell[a] = int(ext * inv_w[a]) + 1
-    total = 1
-    for a in range(d):
-        total *= ncell[a]
-    # counting sort of the points by cell (stable: increasing point index)
-    cell_of = np.empty(nt, np.int64)
-    cell_start = np.zeros(total + 1, np.int64)
-    for q in range(nt):
-        idx = 0
-        stride = 1
-        for a in range(d):
-            xa = x[a, q] if q < n else xg[a, q - n]
-            t = (xa - lo[a]) * inv_w[a]
-            if t >= 0.0 and t < ncell[a]:
-                ca = int(t)
-            elif t >= ncell[a]:
-                ca = ncell[a] - 1
-            else:
-                ca = 0                               # (NaN)
-            idx += ca * stride
-            stride *= ncell[a]
-        cell_of[q] = idx
-        cell_start[idx + 1] += 1
-    for cidx in range(total):
-        cell_start[cidx + 1] += cell_start[cidx]
-    # points sorted by cell: coordinates, h, tag (phase) and index, contiguous
+    lo, inv_w, ncell = cell_grid(x, xg, cs)
+    cell_of, cell_start, qs = cell_sort(x, xg, lo, inv_w, ncell)
+    # points sorted by cell: coordinates, h, tag (phase), contiguous
     # (the cells of one row along axis 0 are one slot range)
-    fill = cell_start[:total].copy()
-    qs = np.empty(nt, np.int64)
     xs = np.empty((d, nt))
     hs = np.empty(nt)
     ts = np.empty(nt, np.int64)
-    for q in range(nt):
-        cidx = cell_of[q]
-        slot = fill[cidx]
-        fill[cidx] += 1
-        qs[slot] = q
+    for slot in range(nt):
+        q = qs[slot]
         if q < n:
             for a in range(d):
                 xs[a, slot] = x[a, q]
@@ -375,74 +405,26 @@ def build_neighbour_list(x, h, phase, gsrc, gwall, xg, skin, cap, nbuild):
 @njit(cache=True)
 def cell_order(x, width):
     """The permutation that stores particles in cell order: perm[k] is the
-    particle to put at row k, for cells of the given width over the bounding
-    box, cells numbered with axis 0 fastest as in the candidate search, a
-    stable counting sort (particles of one cell keep their relative order).
-    Neighbours then sit in nearby rows, so a pair loop reads particle data
-    from a few cache-resident stretches instead of all over the arrays."""
-    d = x.shape[0]
-    n = x.shape[1]
-    lo = np.empty(d)
-    ncell = np.empty(d, np.int64)
-    inv_w = np.empty(d)
+    particle to put at row k, the stable counting sort of the candidate
+    search (cell_grid, cell_sort) on cells of the given width. Neighbours
+    then sit in nearby rows, so a pair loop reads particle data from a few
+    cache-resident stretches instead of all over the arrays."""
     if not (width > 0.0 and width < np.inf):
         width = 1.0                        # (a failing state: any order will do)
-    max_axis = int((8.0 * n + 64.0) ** (1.0 / d)) + 1    # as in the candidate search
-    for a in range(d):
-        mn = np.inf
-        mx = -np.inf
-        for i in range(n):
-            if x[a, i] < mn:
-                mn = x[a, i]
-            if x[a, i] > mx:
-                mx = x[a, i]
-        if not (mn <= mx and mx - mn < np.inf):
-            mn = 0.0
-            mx = 0.0
-        lo[a] = mn
-        w = width
-        if (mx - mn) / width >= max_axis - 1:
-            w = (mx - mn) / (max_axis - 1)
-        inv_w[a] = 1.0 / w
-        ncell[a] = int((mx - mn) * inv_w[a]) + 1
-    key = np.empty(n, np.int64)
-    total = 1
-    for a in range(d):
-        total *= ncell[a]
-    count = np.zeros(total + 1, np.int64)
-    for i in range(n):
-        idx = 0
-        stride = 1
-        for a in range(d):
-            t = (x[a, i] - lo[a]) * inv_w[a]
-            ca = int(t) if t >= 0.0 and t < ncell[a] else (ncell[a] - 1 if t >= ncell[a] else 0)
-            idx += ca * stride
-            stride *= ncell[a]
-        key[i] = idx
-        count[idx + 1] += 1
-    for cidx in range(total):
-        count[cidx + 1] += count[cidx]
-    perm = np.empty(n, np.int64)
-    for i in range(n):
-        perm[count[key[i]]] = i
-        count[key[i]] += 1
-    return perm
+    xg = np.empty((x.shape[0], 0))
+    lo, inv_w, ncell = cell_grid(x, xg, width)
+    return cell_sort(x, xg, lo, inv_w, ncell)[2]
 
 
 @njit(cache=True)
-def reorder_particles(perm, y, phase, order, v0, scratch):
-    """Apply perm to the particle columns of y, phase, order and v0 (in place;
-    scratch: a (rows, n) work array of y's shape)."""
+def reorder_particles(perm, y, phase, order, scratch):
+    """Apply perm to the particle columns of y, phase and order, in place
+    (scratch: a work array of y's shape)."""
     n = y.shape[1]
     for r in range(y.shape[0]):
         for k in range(n):
             scratch[r, k] = y[r, perm[k]]
     y[:, :] = scratch
-    for r in range(v0.shape[0]):
-        for k in range(n):
-            scratch[r, k] = v0[r, perm[k]]
-        for k in range(n):
-            v0[r, k] = scratch[r, k]
     tmp = phase.copy()
     for k in range(n):
         phase[k] = tmp[perm[k]]

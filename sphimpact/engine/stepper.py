@@ -1,9 +1,10 @@
 """The compiled stepper: one stepping loop (RK stages of engine/integrator.py
 over the right-hand side L(Y) of docs/METHOD.md §2), assembled per effect set.
 
-At a step start, when the Verlet list has expired, the particles are re-sorted
-into cell order (engine/neighbours.py cell_order; ws.order keeps each row's
-initial index for output) so that the rebuilt list pairs nearby rows.
+When the Verlet list has expired at a step's first stage, the particles are
+re-sorted into cell order before it is rebuilt (engine/neighbours.py
+cell_order; ws.order keeps each row's initial index for output), so that the
+list pairs nearby rows.
 
 One stage, out = L(ys), effect by effect (physics/effects.py):
 
@@ -68,9 +69,8 @@ from sphimpact.engine.neighbours import (C_MIXED, C_SAME, C_WALL_OTHER, C_WALL_S
 from sphimpact.engine.rk import acoustic_time_step, rk_update, stage_state
 from sphimpact.engine.state import particle_fields, primitives, start_derivative
 from sphimpact.engine.threads import (geometry_threaded, pair_vectors_threaded,
-                                      reduce_particles, reduce_rows, reduce_vectors,
-                                      same_phase_threaded, shifting_threaded, sums_threaded,
-                                      thread_count)
+                                      reduce_particles, reduce_rows, same_phase_threaded,
+                                      shifting_threaded, sums_threaded, thread_count)
 from sphimpact.jit import variant
 from sphimpact.physics import fluxes as F
 from sphimpact.physics.effects import EFFECT_NAMES
@@ -161,17 +161,6 @@ def stepper(sw: Switches):
                                                  and t < ctl.t_end[0] * (1.0 - 1e-12)
                                                  and nstep + 1 < cap and nstep < last_step):
                     break
-                if mode == MODE_ADVANCE and not sync:
-                    # cell order: when the Verlet list has expired, re-sort the
-                    # particles (one process only: under MPI the decomposition
-                    # orders the owned rows) so that the build at this step's
-                    # first stage lists neighbours in nearby rows
-                    xy = particle_fields(y, d)[0]
-                    if not verlet_check(xy, h, nl)[0] and y.shape[1] > 1:
-                        perm = cell_order(xy, SUPPORT * np.max(h))
-                        reorder_particles(perm, y, phase, ws.order, ws.v0s, ystage)
-                        primitives(y, phase, eos, par.eta, rho, u, p, c, h)
-                        nl.x_build[0, 0] = np.inf   # (the list must be rebuilt: rows moved)
                 # the acoustic CFL time step, then each effect's limit
                 if SHIFTING:
                     dt, hmin = acoustic_time_step(h, c, u, ws.v0s, par.cfl, n_own)
@@ -211,6 +200,14 @@ def stepper(sw: Switches):
                 v0 = u  # Lagrangian transport velocity ([shifting] adds du below)
                 valid, hmin, hmax = verlet_check(x, h, nl)
                 if not valid:
+                    if s == 0 and mode == MODE_ADVANCE and not sync and x.shape[1] > 1:
+                        # cell order: re-sort the particles of the step's start state
+                        # (one process only: under MPI the decomposition orders the
+                        # owned rows) so that the new list pairs nearby rows; the
+                        # views x, omega, m see the sorted rows
+                        reorder_particles(cell_order(x, SUPPORT * hmax), y, phase, ws.order,
+                                          ystage)
+                        primitives(y, phase, eos, par.eta, rho, u, p, c, h)
                     # ghosts of every particle that can come within 2 h_max of
                     # a wall before the list expires (the bound of the pairs,
                     # engine/neighbours.py), and the candidate pairs within the skin
@@ -268,7 +265,7 @@ def stepper(sw: Switches):
                     else:
                         shifting_threaded(nsh, ws.tbuf, k0, k_s, pi, pj, rr, ee, ff, h, omega,
                                           dtag)
-                        reduce_vectors(ws.tbuf, nsh, ws.sgrad)
+                        reduce_rows(ws.tbuf, nsh, k0, ws.sgrad)
                     shifting_finish(k_s, k_ws, k_w, k_m, pi, pj, rr, ee, ff, h, omega, nl.g_h,
                                     nl.g_omega, u, phase, ws.umax, par.shift, ws.sgrad, ws.sflag,
                                     ws.v0s, dtag)

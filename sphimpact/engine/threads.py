@@ -116,16 +116,6 @@ def sums_threaded(nt, tbm, tbg, k0, k1, pi, pj, rr, ee, ff, omega, p, u, dtag):
 
 
 @njit(cache=True, parallel=True)
-def reduce_vectors(buf, nt, out):
-    """out[a, i] += sum_t buf[t, a, i] for the rows a of out (thread order)."""
-    n = out.shape[1]
-    for i in prange(n):
-        for t in range(nt):
-            for a in range(out.shape[0]):
-                out[a, i] += buf[t, a, i]
-
-
-@njit(cache=True, parallel=True)
 def geometry_threaded(nt, cij, c0, c1, x, h, pi, pj, rr, ee, ff, k, dtag):
     """neighbours.fluid_pair_geometry on nt threads: each thread counts the
     pairs its chunk of the candidates [c0, c1) keeps, then writes them from
@@ -161,7 +151,5 @@ def shifting_threaded(nt, tbuf, k0, k1, pi, pj, rr, ee, ff, h, omega, dtag):
     for th in prange(nt):
         a, b = chunk(th, nt, k0, k1)
         g = tbuf[th, :d]
-        for r in range(d):
-            for i in range(g.shape[1]):
-                g[r, i] = 0.0
+        g[:, :] = 0.0
         shifting_gradient_same(a, b, pi, pj, rr, ee, ff, h, omega, g, dtag)

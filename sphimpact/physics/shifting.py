@@ -103,23 +103,11 @@ def phase_speed_max(u, phase, umax):
 
 
 @njit(cache=True)
-def shifting_velocity(k_s, k_ws, k_w, k_m, pi, pj, rr, ee, ff, h, omega, gh, gomega, u,
-                      phase, umax, coef, grad, flag, v0, dtag):
-    """v0 = u + du (see above); umax: U_k per phase (``phase_speed_max``, over
-    every particle of the run: under MPI the maximum over all ranks). grad
-    (d, n) and flag (n,) are work arrays. The same-phase sum
-    (``shifting_gradient_same``) and the rest (``shifting_finish``) are
-    separate passes so that the first can run on threads (engine/threads.py)."""
-    grad[:, :] = 0.0
-    shifting_gradient_same(0, k_s, pi, pj, rr, ee, ff, h, omega, grad, dtag)
-    shifting_finish(k_s, k_ws, k_w, k_m, pi, pj, rr, ee, ff, h, omega, gh, gomega, u, phase,
-                    umax, coef, grad, flag, v0, dtag)
-
-
-@njit(cache=True)
 def shifting_gradient_same(k0, k1, pi, pj, rr, ee, ff, h, omega, grad, dtag):
     """grad_i += sum_j omega_j f_ij grad_i W_ij over the same-phase pairs
-    [k0, k1) (antisymmetric kernel gradient with the tensile factor f)."""
+    [k0, k1) (antisymmetric kernel gradient with the tensile factor f). The
+    shift is this sum (on threads for many pairs, engine/threads.py), then
+    ``shifting_finish``; the stage (engine/stepper.py) zeroes grad first."""
     d = dtag.ndim
     for k in range(k0, k1):
         i = pi[k]
