@@ -401,6 +401,9 @@ def _describe_scene(label: str, sc: Scene) -> list[str]:
                  f"integrator {n['integrator']}, cfl {_g(n['cfl'])}, riemann {n['riemann']}")
     lines.append(f"    scene     gravity = {_g(d['scene']['gravity'])} m/s^2, "
                  f"effects: {', '.join(sc.implied_effects()) or 'none'}")
+    walls = sc.case.wall_names(d)
+    if walls:
+        lines.append(f"    walls     {', '.join(walls)} (wall_motion.wall names one)")
     return lines
 
 

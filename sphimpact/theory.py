@@ -387,6 +387,44 @@ def piston_peak(H1, L, H2, rho_l, p0, gamma, g=9.81, top="closed"):
     return tau_peak / rate, p0 * p_peak
 
 
+def moving_wall_piston(t, H1, L, H2, rho_l, p0, gamma, wall, g=9.81, top="closed"):
+    """The piston model with a moving bottom wall (docs/METHOD.md §5.3): the
+    wall at height s(t) = ``wall(t)`` (m, s(0) = 0) compresses the gas column
+    between it and the liquid's bottom X(t) (X(0) = H1)::
+
+        rho_l L X'' = p_b - p_top - rho_l L g,   X(0) = H1, X'(0) = 0
+        p_b = p0 (H1 / (X - s))^gamma,   p_top = p0 (H2 / (H1 + H2 - X))^gamma (closed)
+
+    (p_top = p0 for ``top="open"``; isentropic, massless gas, incompressible
+    liquid). Returns (X, p_b) at the times ``t`` (s), absolute Pa."""
+    H1 = _positive("H1", H1)
+    L = _positive("L", L)
+    gamma = _gamma(gamma)
+    closed = _top(top) == "closed"
+    if closed:
+        H2 = _positive("H2", H2)
+    M = float(rho_l) * L
+    t = np.asarray(t, dtype=float)
+    if t.size and not (np.all(np.isfinite(t)) and t.min() >= 0.0):
+        raise InputError("t", "times must be finite and >= 0")
+
+    def rhs(tt, y):
+        pb = p0 * (H1 / (y[0] - wall(tt))) ** gamma
+        pt = p0 * (H2 / (H1 + H2 - y[0])) ** gamma if closed else p0
+        return [y[1], (pb - pt) / M - g]
+
+    t_end = float(t.max()) if t.size and t.max() > 0.0 else 1.0
+    # (max_step: a wall law with corners, e.g. a ramp, is integrated across them)
+    sol = solve_ivp(rhs, (0.0, t_end), [H1, 0.0], method=_METHOD, rtol=_RTOL,
+                    atol=[_ATOL * H1, _ATOL * H1], dense_output=True, max_step=t_end / 200)
+    if sol.status < 0:
+        raise RuntimeError(f"moving-wall piston ODE failed at t = {sol.t[-1]:.6g} s: "
+                           f"{sol.message}")
+    X = sol.sol(t.ravel())[0].reshape(t.shape)
+    s_w = np.vectorize(wall, otypes=[float])(t)
+    return X, p0 * (H1 / (X - s_w)) ** gamma
+
+
 @dataclass(frozen=True)
 class GasColumnReference:
     """Piston-model reference of the SPH 1D gas column (docs/METHOD.md §5, §8.1)."""

@@ -71,6 +71,11 @@ class Case:
         """Whether the scene has walls (implies the ``walls`` effect)."""
         return True
 
+    def wall_names(self, data: dict) -> list[str]:
+        """Names of the scene's walls and symmetry planes, in the order of the
+        wall table :meth:`build` makes (``wall_motion.wall`` names one)."""
+        return []
+
     def describe(self, data: dict) -> list[str]:
         """Extra lines of ``sphimpact scenes`` for this kind."""
         return []
@@ -112,6 +117,14 @@ class Case:
     def reference(self, scene) -> Any:
         """Semi-analytic first-peak reference (attributes p0, p_peak, t_peak),
         or None."""
+        return None
+
+    def monitor(self, scene, setup):
+        """A check the run makes between steps (engine/driver.py), or None: an
+        object with ``next_check(t)`` (the simulated time of its next check,
+        inf: none), ``check(engine, y, t)`` (it may read the particles,
+        ``engine.particles(y)``, and relabel them, ``engine.set_phase``) and
+        ``attrs()`` (run attributes it found, stored with the run)."""
         return None
 
     def outputs(self, scene, result) -> dict:

@@ -98,7 +98,8 @@ class FallingPatch2D(Case):
         return Setup(pack_state(x, omega, rho * omega, np.zeros_like(x)), phase, table,
                      list(scene.phases), walls, probes, np.array([x_lo, 0.0]),
                      np.array([0.5 * W, H]), p0, impact,
-                     interface_probes=[("centre_line", np.array([0.0]), il)])
+                     interface_probes=[("centre_line", np.array([0.0]), il)],
+                     wall_names=self.wall_names(scene.data))
 
     # ------------------------------------------------------------ analysis
     @staticmethod
@@ -108,6 +109,9 @@ class FallingPatch2D(Case):
         g = scene.get("scene.gravity")
         t = math.sqrt(2.0 * scene.get("geometry.drop_height") / g)
         return t, g * t
+
+    def wall_names(self, data):
+        return ["centre" if data["geometry"]["symmetry"] else "left", "right", "floor", "roof"]
 
     @staticmethod
     def solid_walls(scene):

@@ -29,6 +29,9 @@ class GasColumn1D(Case):
     def check(self, data):
         return [(f"geometry.{k}", data["geometry"][k]) for k in SEGMENTS]
 
+    def wall_names(self, data):
+        return ["bottom", "top"]
+
     def particle_count(self, data):
         dx = data["numerics"]["dx"]
         return sum(self.count(data["geometry"][k], dx) for k in SEGMENTS)
@@ -68,7 +71,7 @@ class GasColumn1D(Case):
         impact = rho_l * grav * g["liquid"] / p0 if grav > 0 else float("nan")
         return Setup(pack_state(x, omega, rho * omega, np.zeros_like(x)), phase, table,
                      list(scene.phases), walls, probes, np.array([0.0]), np.array([top]),
-                     p0, impact)
+                     p0, impact, wall_names=self.wall_names(scene.data))
 
     def reference(self, scene):
         """The closed-tube piston model of the scene (None without gravity)."""

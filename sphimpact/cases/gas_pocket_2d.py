@@ -73,6 +73,11 @@ class GasPocket2D(Case):
                 f"(omega = {w:.4g} rad/s)"]
 
     # ------------------------------------------------------------ setup
+    def wall_names(self, data):
+        if data["geometry"]["symmetry"] == "quarter":
+            return ["right", "top", "symmetry_x", "symmetry_y"]
+        return ["right", "top", "left", "bottom"]
+
     def particle_count(self, data):
         geo, dx = data["geometry"], data["numerics"]["dx"]
         side = geo["tank_size"] * (0.5 if geo["symmetry"] == "quarter" else 1.0)
@@ -103,7 +108,7 @@ class GasPocket2D(Case):
                   Probe("tank_wall", np.array([hi, 0.0]), -e0)]
         return Setup(pack_state(x, omega, rho * omega, np.zeros_like(x)), phase, table,
                      list(scene.phases), np.array(walls), probes, np.array([lo, lo]),
-                     np.array([hi, hi]), p0, float("nan"))
+                     np.array([hi, hi]), p0, float("nan"), wall_names=self.wall_names(scene.data))
 
     # ------------------------------------------------------------ outputs
     def outputs(self, scene, result) -> dict:

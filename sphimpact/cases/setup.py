@@ -38,6 +38,8 @@ class Setup:
     # interface probes: the lowest particle of a phase in the vertical column
     # through a point (engine/diagnostics.py): name, horizontal point, phase id
     interface_probes: list = field(default_factory=list)
+    # names of the walls, one per row of ``walls`` (Case.wall_names)
+    wall_names: list = field(default_factory=list)
 
     @property
     def domain_measure(self) -> float:
@@ -139,4 +141,50 @@ def hydrostatic_pressure(z, phase, table, grav, top, p_top):
         p_cur = float(sol.sol(z_end)[0])
         z_cur = z_end
         start = end
+    return p
+
+
+def incompressible_pressure(liquid, dx, rho, grav, p_surface):
+    """The pressure of an incompressible liquid at rest or in parallel shear
+    flow on a 2D lattice (docs/METHOD.md §8.6): Laplace's equation on the
+    liquid cells ``liquid`` (nx, ny) bool, with p = p_surface on the free
+    surface (half a cell beyond a liquid cell next to a gas cell), dp/dy =
+    -rho g on the floor (the cells below row 0), dp/dn = 0 on the side walls.
+
+    This is the pressure whose gradient makes the initial acceleration
+    divergence-free, -grad p / rho + g with lap p = -rho grad u : grad u^T,
+    which vanishes for u = (U(y), 0). Five-point stencil, solved directly
+    (scipy.sparse). Returns p (nx, ny), NaN outside the liquid."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.linalg import spsolve
+    nx, ny = liquid.shape
+    idx = -np.ones((nx, ny), np.int64)
+    cells = np.argwhere(liquid)
+    idx[cells[:, 0], cells[:, 1]] = np.arange(len(cells))
+    rows, cols, vals = [], [], []
+    b = np.zeros(len(cells))
+    diag = np.zeros(len(cells))
+    for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+        ni, nj = cells[:, 0] + di, cells[:, 1] + dj
+        inside = (ni >= 0) & (ni < nx) & (nj >= 0) & (nj < ny)
+        nb = np.full(len(cells), -1, np.int64)
+        nb[inside] = idx[ni[inside], nj[inside]]
+        liq = nb >= 0
+        gas = inside & ~liq
+        k = np.arange(len(cells))
+        # a liquid neighbour: (p_j - p_i)
+        rows.append(k[liq]), cols.append(nb[liq]), vals.append(np.ones(liq.sum()))
+        diag[liq] -= 1.0
+        # the free surface half a cell away: ghost 2 p_s - p_i, (p_ghost - p_i) = 2 (p_s - p_i)
+        diag[gas] -= 2.0
+        b[gas] -= 2.0 * p_surface
+        # a wall: the ghost mirrors p_i with the wall's normal gradient (floor: +rho g dx)
+        if dj == -1:
+            wall = ~inside
+            b[wall] -= rho * grav * dx
+    rows.append(np.arange(len(cells))), cols.append(np.arange(len(cells))), vals.append(diag)
+    A = coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                   shape=(len(cells), len(cells))).tocsr()
+    p = np.full((nx, ny), np.nan)
+    p[cells[:, 0], cells[:, 1]] = spsolve(A, b)
     return p

@@ -49,6 +49,9 @@ class ShockTube1D(Case):
     def has_walls(self, data):
         return bool(data["geometry"]["walls"])
 
+    def wall_names(self, data):
+        return ["left", "right"] if data["geometry"]["walls"] else []
+
     def describe(self, data):
         g = lambda v: f"{v:g}" if isinstance(v, float) else str(v)   # noqa: E731
         return [f"    {side:<9} {data[side]['phase']}, p = {g(data[side]['p'])} Pa, "
@@ -87,7 +90,7 @@ class ShockTube1D(Case):
                      # an open tube (no walls) may expand freely
                      np.array([0.0 if g["walls"] else -np.inf]),
                      np.array([length if g["walls"] else np.inf]),
-                     p0, float("nan"))
+                     p0, float("nan"), wall_names=self.wall_names(scene.data))
 
     def exact_states(self, scene):
         """(left, right) state dicts for physics.riemann.riemann_profile, with

@@ -462,8 +462,51 @@ def load_scene(source=None, overrides=None) -> Scene:
             if stem:
                 merged["scene"]["name"] = stem
     _apply_overrides(kind, merged, items)
+    _read_motion_file(merged, label)
     data = _validate(kind, merged, base)
     return Scene(data, source=label, description=description or base_desc)
+
+
+def _read_motion_file(data: dict, label: str | None) -> None:
+    """``wall_motion.file``: a table of (time s, displacement m) rows (CSV or
+    whitespace-separated, ``#`` comments, an optional header line), read into
+    ``wall_motion.times`` and ``displacements`` so that the resolved scene,
+    and its content hash, hold the motion itself rather than a file name. A
+    relative path is taken from the scene file's folder (else the current one)."""
+    wm = data.get("wall_motion")
+    if not isinstance(wm, dict) or "file" not in wm:
+        return
+    name = wm.pop("file")
+    if not isinstance(name, str) or not name:
+        raise err("wall_motion.file", f"expected the path of a table file of time, "
+                                      f"displacement rows, {got(name)}")
+    path = Path(name)
+    if not path.is_absolute() and label is not None and Path(label).exists():
+        path = Path(label).parent / path
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as e:
+        raise err("wall_motion.file", f"cannot read {name!r}: {e.strerror or e}; give the path "
+                                      "of a table of time (s), displacement (m) rows") from None
+    times, disp = [], []
+    header = False
+    for k, line in enumerate(text.splitlines(), 1):
+        row = line.split("#", 1)[0].replace(",", " ").split()
+        if not row:
+            continue
+        try:
+            t, s_ = (float(v) for v in row)
+        except ValueError:
+            if not times and not header:
+                header = True             # one header line before the data
+                continue
+            raise err("wall_motion.file", f"line {k} of {name!r}: expected two numbers "
+                                          f"(time s, displacement m), got {line.strip()!r}") from None
+        times.append(t)
+        disp.append(s_)
+    if "times" in wm or "displacements" in wm:
+        raise err("wall_motion.file", "give either file or times and displacements, not both")
+    wm["times"], wm["displacements"] = times, disp
 
 
 # --------------------------------------------------------------------------
@@ -618,6 +661,10 @@ def _cross_checks(kind: str, d: dict) -> None:
             raise err("numerics.dx", f"too coarse: need at least {MIN_PARTICLES_PER_SEGMENT} "
                                      f"particles in the smallest segment ({seg_name} = {seg:.6g} m), "
                                      f"so dx <= {limit:.10g} m (got {num['dx']!r})")
+
+    for eff in EFFECTS:
+        if eff.check is not None:
+            eff.check(case, d)
 
     _SPECS["numerics.integrator"].check("numerics.integrator", num["integrator"])
     table = integrators()[num["integrator"]]

@@ -185,6 +185,30 @@ class NameList(Spec):
         return out
 
 
+class NumList(Spec):
+    """A list of finite numbers in ``unit`` (a table column: wall_motion.times)."""
+
+    def __init__(self, unit: str):
+        self.unit = unit
+
+    def check(self, field, value):
+        if not isinstance(value, (list, tuple)):
+            raise err(field, f"expected a list of numbers in {self.unit} (e.g. [0.0, 0.1]), "
+                             f"{got(value)}")
+        num = Num(self.unit)
+        return [num.check(f"{field}[{k}]", v) for k, v in enumerate(value)]
+
+
+class WallRef(Spec):
+    """Name of one of the scene's walls; which names exist is checked against
+    the case (Case.wall_names) once the scene is resolved."""
+
+    def check(self, field, value):
+        if not isinstance(value, str) or not value:
+            raise err(field, f'expected the name of a wall (e.g. wall = "bottom"), {got(value)}')
+        return value
+
+
 class SameTypeAs(Spec):
     """Fallback for a key present in a built-in scene without a spec."""
 

@@ -27,12 +27,15 @@ from sphimpact.engine.diagnostics import (INTERRUPTED, NON_FINITE, diagnostic_ro
 from sphimpact.engine.integrator import INTEGRATORS, table_arrays
 from sphimpact.engine.state import (StateLayout, control, empty_neighbour_list, primitives,
                                     workspace)
-from sphimpact.engine.stepper import MODE_ADVANCE, MODE_DT, MODE_RHS, Params, Switches, stepper
+from sphimpact.engine.stepper import (MODE_ADVANCE, MODE_DT, MODE_RHS, WM, Params, Switches,
+                                      stepper)
 from sphimpact.errors import InputError
 from sphimpact.jit import dim_tag
 from sphimpact.physics.effects import EFFECTS, KEY_PATHS, effect, key_value, key_values
 from sphimpact.physics.fluxes import RIEMANN_SOLVERS, same_phase_variant
 from sphimpact.physics.muscl import LIMITERS
+from sphimpact.physics.wall_motion import (domain_measure, engine_motion, probes_at,
+                                           record_motion, wall_motion_block)
 
 #: What a compiled kernel raises on a degenerate state (e.g. an empty cell grid
 #: from non-finite positions): an unstable run, not a crash.
@@ -51,6 +54,9 @@ def active_effects(scene, setup) -> list[str]:
                              f"'{e.name}' cannot be disabled in {e.required}")
     if "walls" in active and setup.walls.shape[0] == 0:
         active.remove("walls")
+    if "wall_motion" in active and "walls" not in active:
+        raise InputError("wall_motion.law", "a moving wall needs the walls effect: remove "
+                                            "'walls' from effects.disable or set law = \"none\"")
     return active
 
 
@@ -108,12 +114,13 @@ class Engine:
                 effect_rows[k] = row
                 row += len(e.columns)
         self.n_col = self.rows.n
+        walls = np.ascontiguousarray(walls, dtype=float)
+        motion, lo, hi = engine_motion(scene, setup, "wall_motion" in self.effects, walls,
+                                       probe_pts, setup.domain_lo, setup.domain_hi)
         self.params = Params(self.cfl, self.grav, self.eta, self.shift, rk_a, rk_b,
-                             np.ascontiguousarray(setup.eos, dtype=float),
-                             np.ascontiguousarray(walls, dtype=float), gvec, probe_pts, iprobe,
-                             np.asarray(setup.domain_lo, dtype=float),
-                             np.asarray(setup.domain_hi, dtype=float), 1, self.rows, dim_tag(d),
-                             np.array(key_values(scene), dtype=float), effect_rows)
+                             np.ascontiguousarray(setup.eos, dtype=float), walls, gvec,
+                             probe_pts, iprobe, lo, hi, 1, self.rows, dim_tag(d),
+                             np.array(key_values(scene), dtype=float), effect_rows, motion)
         self.kernel = stepper(self.switches)   # compiled on first use (or loaded from cache)
         self.n_pairs = 0
         self._nody = np.zeros((self.layout.n_rows, 0))
@@ -192,11 +199,24 @@ class Engine:
         return dt
 
     def record_into(self, y, n, col, pden):
-        """record() of the particles [0, n) of y (primitives computed here)."""
+        """record() of the particles [0, n) of y at the time self.t (primitives
+        computed here)."""
         self.primitives(y)
         p = self.params
-        return record(y, n, self.phase, p.eos, self.ws.rho, self.ws.p, self.ws.h, self.grav,
-                      p.probe_pts, p.iprobe, p.lo, p.hi, col, pden)
+        pts = p.probe_pts
+        if self.switches.wall_motion:
+            probes_at(p.motion, p.probe_pts, p.walls, self.t)
+            pts = p.motion.probes_now
+        out = record(y, n, self.phase, p.eos, self.ws.rho, self.ws.p, self.ws.h, self.grav,
+                     pts, p.iprobe, p.lo, p.hi, col, pden)
+        if self.switches.wall_motion:
+            record_motion(p.motion, self.t, col, p.effect_rows[WM] - self.rows.probe)
+        return out
+
+    def domain_measure(self, times):
+        """Length/area/volume of the fluid domain at ``times`` (the moving
+        wall displaced): the reference of the void fraction."""
+        return domain_measure(self.scene, self.setup, times)
 
     # -- the driver's interface -------------------------------------------------
     @property
@@ -222,7 +242,7 @@ class Engine:
 
     def record_start(self, y, buf):
         """Column 0 of buf: the probes and diagnostics of the initial state (the
-        effects' columns start at NaN: their hooks run in the steps)."""
+        effects' columns are NaN unless they are recorded here: wall_motion's are)."""
         rows = self.rows
         col = np.full(n_record(rows), np.nan)
         self.record_into(y, self.n, col, np.zeros(0))
@@ -273,6 +293,20 @@ class Engine:
             snap[k] = out
         return snap
 
+    def particles(self, y):
+        """(initial indices, positions (d, n), volumes, phase ids) of the
+        particles of the state y (every particle: one process)."""
+        return (self.ws.order.copy(), y[:self.d].copy(), y[self.layout.omega].copy(),
+                self.phase.copy())
+
+    def set_phase(self, ids, k):
+        """Give the particles of initial indices ``ids`` the phase id k (a
+        marker relabelling between phases of the same EOS, e.g. the gas a wave
+        entraps). The Verlet list, whose pair classes depend on the phases, is
+        rebuilt at the next stage."""
+        self.phase[np.isin(self.ws.order, ids)] = k
+        self.nl.x_build[:] = np.nan       # (fails the Verlet check: a rebuild)
+
     def final_void(self, y):
         """(min filling ratio, void-flagged particles) of the state y."""
         self.rhs(y)
@@ -300,7 +334,9 @@ def evaluate_rhs(y, phase, eos, walls, gvec, eta, sw: Switches, shift=2.0, compi
                  np.zeros((1, 1)), np.ones(1), eos, np.ascontiguousarray(walls, dtype=float),
                  np.ascontiguousarray(gvec, dtype=float), np.zeros((0, d)), np.zeros((0, d)),
                  np.full(d, -np.inf), np.full(d, np.inf), numba.get_num_threads(), rows,
-                 dim_tag(d), np.full(len(KEY_PATHS), np.nan), np.full(len(EFFECTS), -1, np.int64))
+                 dim_tag(d), np.full(len(KEY_PATHS), np.nan), np.full(len(EFFECTS), -1, np.int64),
+                 wall_motion_block(np.ascontiguousarray(walls, dtype=float), np.zeros((0, d)),
+                                   None, None))
     kernel = stepper(sw) if compiled else stepper(sw).py_func
     dy = np.empty_like(y)
     ctl = control(0.0, n)

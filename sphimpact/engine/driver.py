@@ -76,6 +76,8 @@ def simulate(scene, progress=None, comm=None) -> RunResult | None:
     buf = np.empty((rows.n, cap))
     buf[:, 0] = col0
     snaps, snap_t = [engine.snapshot(y)], [0.0]
+    monitor = scene.case.monitor(scene, setup)     # a case's checks between steps (or None)
+    next_check = monitor.next_check(0.0) if monitor is not None else np.inf
     t, nstep, status, bad = 0.0, 0, 0, -1
     k_snap = 1
     report_every = 0.01 * t_end
@@ -83,7 +85,7 @@ def simulate(scene, progress=None, comm=None) -> RunResult | None:
     budget = 16                                   # steps per call, adapted to CALL_SECONDS
     with sigint_flag() as interrupted, np.errstate(all="ignore"):
         while t < t_end * (1.0 - 1e-12):
-            t_stop = min(k_snap * snap_every, next_report)
+            t_stop = min(k_snap * snap_every, next_report, next_check)
             n0, w0 = nstep, time.perf_counter()
             status, bad = engine.advance(y, t_stop, 1e-6 * dt0, buf, budget, interrupted)
             t, nstep = engine.t, engine.step
@@ -95,6 +97,9 @@ def simulate(scene, progress=None, comm=None) -> RunResult | None:
             budget = int(min(max(CALL_SECONDS / max(per_step, 1e-9), 1), 2**40))
             if nstep + 1 >= buf.shape[1]:
                 buf = np.concatenate((buf, np.empty_like(buf)), axis=1)
+            if t >= next_check * (1.0 - 1e-12):
+                monitor.check(engine, y, t)
+                next_check = monitor.next_check(t)
             if t >= k_snap * snap_every * (1.0 - 1e-12) or t >= t_end * (1.0 - 1e-12):
                 snaps.append(engine.snapshot(y))
                 snap_t.append(t)
@@ -118,6 +123,8 @@ def simulate(scene, progress=None, comm=None) -> RunResult | None:
         buf[rows.fill, nstep], buf[rows.void, nstep] = engine.final_void(y)
     extra = engine.finish()
     extra = {"n_pairs": int(engine.pairs), **extra}     # (all ranks: a reduction under MPI)
+    if monitor is not None:
+        extra.update(monitor.attrs())
     if not engine.is_root:
         if status:
             raise SimulationFailure(t, int(bad), FAILURE_QUANTITY[status], "")
@@ -136,8 +143,8 @@ def _result(scene, setup, engine, buf, snaps, snap_t, nstep, wall, compile_time,
     volume = buf[rows.volume:rows.volume + nph].copy()
     with np.errstate(invalid="ignore", divide="ignore"):
         pressure = buf[rows.pvol:rows.pvol + nph] / volume
-        measure = setup.domain_measure
-        void = (1.0 - volume.sum(axis=0) / measure if np.isfinite(measure)
+        measure = engine.domain_measure(buf[rows.t])
+        void = (1.0 - volume.sum(axis=0) / measure if np.all(np.isfinite(measure))
                 else np.full(volume.shape[1], np.nan))
     result = RunResult(
         scene_toml=scene.to_toml(), scene=scene.data, dim=engine.d, effects=engine.effects,

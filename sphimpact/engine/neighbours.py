@@ -17,7 +17,9 @@ as long as
 
 since a pair outside the list was at least h_i + h_j + skin apart at the build,
 and each particle moved and grew by at most those bounds (a ghost moves as its
-source: the wall planes are fixed; a moving wall would add its displacement). ``verlet_check`` tests this every stage; the list is rebuilt
+source, plus twice the displacement of a moving wall since the build, which
+``drift`` adds: physics/wall_motion.py). ``verlet_check`` tests this every
+stage; the list is rebuilt
 (``build_neighbour_state``) when it fails. The stage result is therefore the
 same as with a fresh search (same pairs, same r, e, F), only the order in
 which pairs are summed can differ (round-off).
@@ -132,8 +134,10 @@ def wall_pair_geometry(cij, c0, c1, x, h, xg, hg, gact, pi, pj, rr, ee, ff, k, d
 # ---------------------------------------------------------------------------
 
 @njit(cache=True)
-def verlet_check(x, h, nl):
-    """(list still exact, h_min, h_max) for the stage positions x and lengths h."""
+def verlet_check(x, h, nl, drift):
+    """(list still exact, h_min, h_max) for the stage positions x and lengths h;
+    ``drift``: the largest displacement of a moving wall since the build (0:
+    fixed walls)."""
     xb, hb, vf = nl.x_build, nl.h_build, nl.skin
     d = x.shape[0]
     n = x.shape[1]
@@ -158,7 +162,7 @@ def verlet_check(x, h, nl):
         g = h[i] - hb[i]
         if g > dh:
             dh = g
-    ok = 2.0 * (np.sqrt(dx2) + dh) < 0.999 * vf[0]
+    ok = 2.0 * (np.sqrt(dx2) + dh + drift) < 0.999 * vf[0]
     return ok, hmin, hmax
 
 

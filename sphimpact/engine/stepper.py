@@ -10,7 +10,8 @@ One stage, out = L(ys), effect by effect (physics/effects.py):
 
     1. primitives rho, u, p, c, h of ys (engine/state.py)
     2. [rebuild the Verlet list when it may have become incomplete] (engine/neighbours.py)
-       [walls] mirror ghosts (physics/walls.py)
+       [walls] mirror ghosts (physics/walls.py), [wall_motion] through the wall
+       table at the stage time (physics/wall_motion.py)
        pair geometry r, e, F of the listed pairs inside the support
     3. the kernel-sum filling ratio and the void flags at the first stage of a step
        (physics/shifting.py)
@@ -73,7 +74,7 @@ from sphimpact.engine.threads import (geometry_threaded, pair_vectors_threaded,
                                       shifting_threaded, sums_threaded, thread_count)
 from sphimpact.jit import variant
 from sphimpact.physics import fluxes as F
-from sphimpact.physics.effects import EFFECT_NAMES
+from sphimpact.physics.effects import EFFECT_NAMES, effect_index
 from sphimpact.physics.fluxes import ACOUSTIC
 from sphimpact.physics.gravity import body_force, time_step_limit
 from sphimpact.physics.kernels import SUPPORT
@@ -83,9 +84,12 @@ from sphimpact.physics.renormalisation import (invert_moments, moments_fluid, mo
                                                pair_vectors_wall)
 from sphimpact.physics.shifting import (kernel_sums, phase_speed_max, shifting_finish,
                                         shifting_gradient_same)
+from sphimpact.physics.wall_motion import probes_at, record_motion, walls_at
 from sphimpact.physics.walls import ghost_list, ghost_positions, update_ghosts
 
 MODE_ADVANCE, MODE_RHS, MODE_DT = 0, 1, 2
+
+WM = effect_index("wall_motion")    # its row in par.effect_rows
 
 # Where a step is (ctl.at), and what the stepper returns (its first value).
 AT_STEP, AT_DT, AT_STAGE, AT_STAGE_READY, AT_UPDATE, AT_RECORD = range(6)
@@ -100,9 +104,11 @@ Switches = namedtuple("Switches", list(EFFECT_NAMES) + ["same_variant", "riemann
 #: keys' values (physics/effects.py KEY_PATHS order: ``keys[key_index(path)]``);
 #: ``effect_rows``: per registered effect, the row of its first diagnostics
 #: column (-1: none), the ``col`` index being that minus rows.probe.
+#: ``motion``: the moving walls (physics/wall_motion.WallMotion; empty without
+#: the wall_motion effect), ``walls`` being the wall table at rest.
 Params = namedtuple("Params", ["cfl", "grav", "eta", "shift", "rk_a", "rk_b", "eos", "walls",
                                "gvec", "probe_pts", "iprobe", "lo", "hi", "nthr", "rows", "dtag",
-                               "keys", "effect_rows"])
+                               "keys", "effect_rows", "motion"])
 
 
 def switches_tag(sw: Switches) -> str:
@@ -120,6 +126,7 @@ def stepper(sw: Switches):
     MUSCL = int(sw.muscl)
     RENORM = int(sw.renormalization)
     SHIFTING = int(sw.shifting)
+    WALL_MOTION = int(sw.wall_motion)
     SAME = int(sw.same_variant)
     RIEMANN = int(sw.riemann)
 
@@ -198,7 +205,17 @@ def stepper(sw: Switches):
                 # ---------------- one stage: out = L(ys) ----------------
                 x, omega, m, _ = particle_fields(ys, d)
                 v0 = u  # Lagrangian transport velocity ([shifting] adds du below)
-                valid, hmin, hmax = verlet_check(x, h, nl)
+                walls = par.walls
+                drift = 0.0
+                if WALL_MOTION:
+                    # the wall table at the stage time t + c_s dt (c_s = sum_l a_sl)
+                    tau = t
+                    if mode == MODE_ADVANCE:
+                        for q in range(s):
+                            tau += par.rk_a[s, q] * dt
+                    drift = walls_at(par.motion, par.walls, tau)
+                    walls = par.motion.walls_now
+                valid, hmin, hmax = verlet_check(x, h, nl, drift)
                 if not valid:
                     if s == 0 and mode == MODE_ADVANCE and not sync and x.shape[1] > 1:
                         # cell order: re-sort the particles of the step's start state
@@ -212,8 +229,10 @@ def stepper(sw: Switches):
                     # a wall before the list expires (the bound of the pairs,
                     # engine/neighbours.py), and the candidate pairs within the skin
                     skin = VERLET_SKIN * hmin
-                    gsrc, gw = ghost_list(x, SUPPORT * hmax + skin, par.walls)
-                    xg = ghost_positions(x, par.walls, gsrc, gw)
+                    gsrc, gw = ghost_list(x, SUPPORT * hmax + skin, walls)
+                    xg = ghost_positions(x, walls, gsrc, gw)
+                    if WALL_MOTION:
+                        par.motion.walls_build[:] = walls
                     ncand = nl.cand.shape[1]
                     nl = build_neighbour_list(x, h, phase, gsrc, gw, xg, skin,
                                               ncand + ncand // 4, nl.builds[0] + 1)
@@ -232,7 +251,7 @@ def stepper(sw: Switches):
                 k_ws = k_s
                 k_w = k_s
                 if WALLS:
-                    update_ghosts(x, v0, u, omega, rho, p, c, h, phase, eos, par.walls, par.gvec,
+                    update_ghosts(x, v0, u, omega, rho, p, c, h, phase, eos, walls, par.gvec,
                                   nl, SUPPORT * hmax)
                     k_ws = wall_pair_geometry(cij, cb[C_WALL_SAME], cb[C_WALL_SAME + 1], x, h,
                                               nl.g_x, nl.g_h, nl.g_active, pi, pj, rr, ee, ff,
@@ -271,7 +290,7 @@ def stepper(sw: Switches):
                                     ws.v0s, dtag)
                     v0 = ws.v0s
                     if WALLS:   # the ghosts' transport velocity mirrors the shifted one
-                        update_ghosts(x, v0, u, omega, rho, p, c, h, phase, eos, par.walls,
+                        update_ghosts(x, v0, u, omega, rho, p, c, h, phase, eos, walls,
                                       par.gvec, nl, SUPPORT * hmax)
                 if MUSCL:
                     bsame, grad = ws.bsame, ws.grad
@@ -371,8 +390,14 @@ def stepper(sw: Switches):
                     break
             if at == AT_RECORD:
                 primitives(y, phase, eos, par.eta, rho, u, p, c, h)
-                status, bad = record(y, n_own, phase, eos, rho, p, h, par.grav, par.probe_pts,
+                pts = par.probe_pts
+                if WALL_MOTION:         # probes on a moving wall move with it
+                    probes_at(par.motion, par.probe_pts, par.walls, t)
+                    pts = par.motion.probes_now
+                status, bad = record(y, n_own, phase, eos, rho, p, h, par.grav, pts,
                                      par.iprobe, par.lo, par.hi, ws.col, ws.pden)
+                if WALL_MOTION:
+                    record_motion(par.motion, t, ws.col, par.effect_rows[WM] - rows.probe)
                 at = AT_STEP
                 if sync:
                     need = NEED_RECORD      # the all-rank probes, diagnostics and health

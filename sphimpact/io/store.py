@@ -288,10 +288,21 @@ def to_dataset(result: RunResult) -> xr.Dataset:
             "long_name": "number of particles away from walls and the interface with an "
                          "incomplete neighbourhood (position divergence below 0.75 d)",
             "comment": "sampled at the first stage of each step, as filling_min"})
-    for name, (units, long_name, values) in (result.case_outputs or {}).items():
+    for name, (units, long_name, values, *axis) in (result.case_outputs or {}).items():
         if name in data_vars or name in coords:
             raise ValueError(f"RunResult.case_outputs: {name!r} clashes with a stored variable")
-        data_vars[name] = ("time", _f64(f"case_outputs[{name!r}]", values, (nt,)), {
+        if not axis:
+            data_vars[name] = ("time", _f64(f"case_outputs[{name!r}]", values, (nt,)), {
+                "units": units, "long_name": long_name})
+            continue
+        # a (dim, time) series with its coordinate along dim: axis = (dim, coordinate
+        # name, units, long_name, values), e.g. the wall gauges' heights
+        adim, cname, cunits, clong, cvalues = axis[0]
+        cvalues = np.asarray(cvalues, dtype=float)
+        if cname not in coords:
+            coords[cname] = (adim, cvalues, {"units": cunits, "long_name": clong})
+        data_vars[name] = ((adim, "time"), _f64(f"case_outputs[{name!r}]", values,
+                                               (cvalues.size, nt)), {
             "units": units, "long_name": long_name})
     for name, (col, values) in (result.columns or {}).items():
         if name in data_vars or name in coords:

@@ -267,6 +267,9 @@ class DecomposedEngine:
                 self.comm.allreduce(float(self.eng.ws.void_count[0]), MPI.SUM))
 
     # ---------------- the driver's interface ----------------
+    def domain_measure(self, times):
+        return self.eng.domain_measure(times)
+
     @property
     def t(self):
         return self.eng.t
@@ -388,12 +391,29 @@ class DecomposedEngine:
     def snapshot(self, y):
         """The fields of all particles, in particle order, on rank 0 (None elsewhere)."""
         no = self.n_own
-        parts = self.comm.gather((self.gid[:no], self.y[:, :no]), root=0)
+        parts = self.comm.gather((self.gid[:no], self.y[:, :no], self.eng.phase[:no]), root=0)
         if not self.is_root:
             return None
         gid = np.concatenate([p[0] for p in parts])
-        yy = np.hstack([p[1] for p in parts])[:, np.argsort(gid)]
-        return snapshot_fields(yy, self.setup.phase, self.setup.eos, self.eng.eta)
+        order = np.argsort(gid)
+        yy = np.hstack([p[1] for p in parts])[:, order]
+        phase = np.concatenate([p[2] for p in parts])[order]
+        return snapshot_fields(yy, phase, self.setup.eos, self.eng.eta)
+
+    def particles(self, y):
+        """(ids, positions (d, n), volumes, phase ids) of every particle, on every rank."""
+        no, d = self.n_own, self.d
+        om = self.eng.layout.omega
+        parts = self.comm.allgather((self.gid[:no], self.y[:d, :no], self.y[om, :no],
+                                     self.eng.phase[:no]))
+        return (np.concatenate([p[0] for p in parts]), np.hstack([p[1] for p in parts]),
+                np.concatenate([p[2] for p in parts]), np.concatenate([p[3] for p in parts]))
+
+    def set_phase(self, ids, k):
+        """engine/assembly.Engine.set_phase on this rank's owned and halo rows
+        (every rank calls it with the same ids)."""
+        self.eng.phase[np.isin(self.gid, ids)] = k
+        self.eng.nl.x_build[:] = np.nan
 
     def final_void(self, y):
         ok = True

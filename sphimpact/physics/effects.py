@@ -23,7 +23,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-from sphimpact.config.specs import Bool, Choice, Num, Spec
+from sphimpact.config.specs import Bool, Choice, Num, NumList, Spec, WallRef, err
 
 __all__ = ["Effect", "Key", "WorkArray", "Column", "EFFECTS", "EFFECT_NAMES", "KEY_PATHS",
            "effect", "effect_index", "effect_keys", "key_index", "key_value", "key_values"]
@@ -76,6 +76,60 @@ class Effect:
     columns: tuple[Column, ...] = ()
     required: str = ""                      # non-empty: cannot be disabled where implied (why)
     meta: dict = field(default_factory=dict)
+    #: cross-check of its keys in a resolved scene, check(case, data): raises
+    #: InputError naming the key (config/scene.py, after the per-key specs)
+    check: Callable[[Any, dict], None] | None = None
+
+
+#: Laws of a moving wall (physics/wall_motion.py): displacement s(t) along the
+#: wall's inward normal.
+MOTION_LAWS = ("none", "constant", "ramp", "sinusoid", "table")
+
+#: The wall_motion keys each law reads (the others must not be given).
+_LAW_KEYS = {"constant": ("velocity", "start"), "ramp": ("velocity", "ramp_time", "start"),
+             "sinusoid": ("amplitude", "period", "start"), "table": ("times", "displacements")}
+_LAW_REQUIRED = {"constant": ("velocity",), "ramp": ("velocity", "ramp_time"),
+                 "sinusoid": ("amplitude", "period"), "table": ("times", "displacements")}
+
+
+def _check_wall_motion(case, data: dict) -> None:
+    """The moving wall exists, the law has its keys and no other's, a table's
+    times increase (physics/wall_motion.py)."""
+    wm = data.get("wall_motion", {})
+    law = wm.get("law", "none")
+    given = [k for k in wm if k not in ("law", "wall")]
+    if law == "none":
+        if given or "wall" in wm:
+            k = (given + ["wall"])[0]
+            raise err(f"wall_motion.{k}", 'has no effect with wall_motion.law = "none"; set law '
+                                          f'to one of {", ".join(MOTION_LAWS[1:])} or remove it')
+        return
+    names = case.wall_names(data)
+    if "wall" not in wm:
+        raise err("wall_motion.wall", f"missing: name the moving wall, one of {', '.join(names)}"
+                  if names else "missing, and this scene has no walls")
+    if wm["wall"] not in names:
+        raise err("wall_motion.wall", f"unknown wall {wm['wall']!r} for kind {case.kind!r}; "
+                                      f"its walls: {', '.join(names) or 'none'}")
+    for k in given:
+        if k not in _LAW_KEYS[law]:
+            raise err(f"wall_motion.{k}", f"is not used by law {law!r} (it reads "
+                                          f"{', '.join(_LAW_KEYS[law])}); remove it")
+    for k in _LAW_REQUIRED[law]:
+        if k not in wm:
+            raise err(f"wall_motion.{k}", f"missing: law {law!r} needs "
+                                          f"{', '.join(_LAW_REQUIRED[law])}")
+    if law == "table":
+        t, s = wm["times"], wm["displacements"]
+        if len(t) < 2 or len(t) != len(s):
+            raise err("wall_motion.displacements", f"needs one value per time and at least 2 "
+                                                   f"rows (got {len(t)} times, {len(s)} values)")
+        if any(b <= a for a, b in zip(t, t[1:])) or t[0] < 0:
+            raise err("wall_motion.times", "must be >= 0 and increase strictly (seconds from "
+                                           "the run's start)")
+        if s[0] != 0.0:
+            raise err("wall_motion.displacements", "must start at 0 m (the wall starts where "
+                                                   f"the scene puts it; got {s[0]!r})")
 
 
 def _threads(nt: int) -> int:
@@ -151,6 +205,30 @@ EFFECTS: tuple[Effect, ...] = (
                 WorkArray("sflag", lambda d, n, nt: (n,), dtype="int8",
                           doc="1: the particle has a neighbour of the other phase")),
         halo_supports=2,     # v0_j and j's interface flag: j's neighbours
+    ),
+    Effect(
+        "wall_motion",
+        "a wall moving along its normal by a prescribed law: ghosts carry the wall velocity, "
+        "probes on it move with it (physics/wall_motion.py)",
+        implied=lambda scene: key_value(scene, "wall_motion.law") != "none",
+        keys=(Key("wall_motion.law", Choice("wall-motion law", MOTION_LAWS), "none"),
+              Key("wall_motion.wall", WallRef(), ""),
+              Key("wall_motion.velocity", Num("m/s"), 0.0),
+              Key("wall_motion.ramp_time", Num("s", lambda v: v > 0,
+                                               "must be a positive time in s"), 1.0),
+              Key("wall_motion.amplitude", Num("m"), 0.0),
+              Key("wall_motion.period", Num("s", lambda v: v > 0,
+                                            "must be a positive time in s"), 1.0),
+              Key("wall_motion.start", Num("s", lambda v: v >= 0,
+                                           "must be a time >= 0 s (from the run's start)"), 0.0),
+              Key("wall_motion.times", NumList("s"), ()),
+              Key("wall_motion.displacements", NumList("m"), ())),
+        halo_supports=1,
+        columns=(Column("wall_displacement", "m", "displacement of the moving wall along its "
+                        "inward normal", reduce="max"),
+                 Column("wall_velocity", "m s-1", "velocity of the moving wall along its "
+                        "inward normal", reduce="max")),
+        check=_check_wall_motion,
     ),
 )
 

@@ -80,7 +80,12 @@ def scene_quantities(scene: Scene) -> dict:
 #: Generic Froude-scaled keys (docs/METHOD.md §4); every geometry.* key is a
 #: length, and a case adds its own (Case.scaled_keys).
 _GENERIC_SCALED = {"numerics.dx": "length", "numerics.t_end": "time",
-                   "output.snapshot_every": "time"}
+                   "output.snapshot_every": "time",
+                   # a moving wall (physics/wall_motion.py): its law scales as the flow
+                   "wall_motion.velocity": "velocity", "wall_motion.ramp_time": "time",
+                   "wall_motion.amplitude": "length", "wall_motion.period": "time",
+                   "wall_motion.start": "time", "wall_motion.times": "time",
+                   "wall_motion.displacements": "length"}
 
 
 def _quantity_of(scene: Scene, path: tuple) -> str | None:
@@ -113,6 +118,10 @@ def froude_scaled(scene: Scene, ratio: float, law: str, name: str) -> Scene:
                 q = _quantity_of(scene, p)
                 if q is not None:
                     node[k] = v * f[q]
+            elif isinstance(v, list) and all(isinstance(e, float) for e in v):
+                q = _quantity_of(scene, p)      # a table column (wall_motion.times)
+                if q is not None:
+                    node[k] = [e * f[q] for e in v]
 
     walk(data, ())
     data["scene"]["scale"] = scene.get("scene.scale") / ratio

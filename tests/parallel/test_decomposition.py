@@ -180,6 +180,24 @@ def test_1d_run_on_ranks_equals_serial(mpiexec, clean_env, ranks, tmp_path):
         assert _rel(ds["p"], ref.snapshots["p"]) < 1e-9
 
 
+def test_moving_wall_run_on_ranks_equals_serial(mpiexec, clean_env, tmp_path):
+    """The bottom wall rising at 1 m/s (wall_motion): every rank moves its
+    wall table and probes with the stepper's time; the particles it pushes
+    migrate between slabs."""
+    sets = ["numerics.t_end=0.3", "wall_motion.law=constant", "wall_motion.wall=bottom",
+            "wall_motion.velocity=1.0"]
+    ref = simulate(load_scene(None, sets))
+    args = [a for s in sets for a in ("--set", s)]
+    with _run_on_ranks(mpiexec, clean_env, 2, args, tmp_path) as ds:
+        assert "wall_motion" in ds.attrs["effects"]
+        assert int(ds.attrs["n_decompositions"]) > 1
+        assert int(ds.attrs["n_steps"]) == ref.n_steps
+        assert _rel(ds["probe_pressure"], ref.probe_pressure) < 1e-11
+        assert _rel(ds["void_fraction"], ref.void_fraction) < 1e-6
+        for name in ("x", "u", "rho"):
+            assert _rel(ds[name], ref.snapshots[name]) < 1e-11, name
+
+
 def test_2d_patch_on_two_ranks_equals_serial(mpiexec, clean_env, tmp_path):
     sets = ["numerics.dx=0.25", "numerics.t_end=0.05", "output.snapshot_every=0.025"]
     ref = simulate(load_scene("falling_patch_2d", sets))
