@@ -4,27 +4,28 @@ and the analysis of a run's pocket and wall traces (docs/METHOD.md §5.4,
 
 Pocket model. After closure the pocket (area A per unit depth, mean
 pressure p) is a mass-less isentropic gas spring, p = p_c (A_c / A)^gamma,
-compressed by the liquid around it. The liquid's motion is the potential
-flow of a line source of strength dA/dt at the pocket: against the wall
-(a symmetry plane) it is half of a full source of strength 2 dA/dt, and the
-free surface at a distance D above the pocket's centre, where the pressure
-is the ambient one (phi = 0), acts as its image sink. The kinetic energy of
-that flow in the liquid outside the pocket's equivalent half disc (radius
-R, A = pi R^2 / 2) is
+working against the liquid around it. The liquid's motion is the potential
+flow driven by the pocket's area change: phi = 0 on the free surfaces,
+dphi/dn = 0 on the walls, a uniform outflow dA/dt through the pocket's
+boundary; its kinetic energy is T = M (dA/dt)^2 / 2 with the effective
+(added) mass M of the area mode (:func:`added_mass`, computed on the liquid
+region at closure). Raising the liquid above the pocket (its centroid a
+height D below the free surface of the crest) costs the hydrostatic head,
+so the pocket works against p_e = p_a + rho g D. Lagrange's equation (M
+taken constant over the oscillation):
 
-    T = (1/2) M(A) (dA/dt)^2,    M(A) = rho ln(2 D / R) / pi
+    M A'' = p(A) - p_e,    A(0) = A_c, A'(0) = A'_c (measured at closure)
 
-(per unit depth; the full source near a free surface has T = rho q^2
-ln(2D/R) / (4 pi), halved by the wall, with q = 2 dA/dt). Lagrange's
-equation with the work (p - p_a) dA of the pressures inside and outside:
+first integral E = M A'^2 / 2 + p A / (gamma - 1) + p_e A; linear frequency
+about the equilibrium A_e = A_c (p_c / p_e)^(1/gamma):
 
-    M A'' + (1/2) M'(A) A'^2 = p(A) - p_a,    M'(A) = -rho / (2 pi A)
+    omega^2 = gamma p_e / (A_e M).
 
-started at closure from the measured (A_c, dA/dt_c, p_c), p_a the ambient
-gas pressure. First integral E = M A'^2 / 2 + p A / (gamma - 1) + p_a A.
-Linear frequency about the equilibrium A_e (p(A_e) = p_a):
+Estimate of M for a half disc of radius R on the wall (A = pi R^2 / 2) at a
+depth D below a straight free surface: half of a line source of strength
+2 dA/dt and its image sink across the surface,
 
-    omega^2 = gamma p_a / (A_e M(A_e)) = pi gamma p_a / (rho A_e ln(2D/R_e)).
+    M = rho ln(2 D / R) / pi                               (:func:`half_source_mass`).
 """
 from __future__ import annotations
 
@@ -34,7 +35,14 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
-__all__ = ["BagnoldPocket", "solve_pocket", "linear_frequency", "pocket_cycles", "wall_impulse"]
+__all__ = ["BagnoldPocket", "solve_pocket", "linear_frequency", "half_source_mass",
+           "added_mass", "pocket_cycles", "wall_impulse"]
+
+
+def half_source_mass(A: float, D: float, rho: float) -> float:
+    """M = rho ln(2 D / R) / pi, R = sqrt(2 A / pi) (module docstring)."""
+    R = math.sqrt(2.0 * A / math.pi)
+    return rho * math.log(2.0 * D / R) / math.pi
 
 
 @dataclass(frozen=True)
@@ -42,31 +50,24 @@ class BagnoldPocket:
     A_c: float          # m^2, pocket area at closure (per unit depth)
     dA_c: float         # m^2/s, its rate at closure (< 0: compressing)
     p_c: float          # Pa, pocket pressure at closure
-    p_a: float          # Pa, ambient pressure outside the liquid
-    rho: float          # kg/m^3, liquid density
+    p_e: float          # Pa, the pressure it works against: ambient + rho g D
+    M: float            # kg/m^2, effective mass of the area mode
     gamma: float        # the gas' polytropic exponent
-    D: float            # m, depth of the pocket's centre below the free surface
 
     def pressure(self, A):
         return self.p_c * (self.A_c / np.asarray(A, dtype=float)) ** self.gamma
 
-    def mass(self, A):
-        """M(A) = rho ln(2D/R) / pi, R = sqrt(2 A / pi) (module docstring)."""
-        R = np.sqrt(2.0 * np.asarray(A, dtype=float) / math.pi)
-        return self.rho * np.log(2.0 * self.D / R) / math.pi
-
     def energy(self, A, dA):
-        return (0.5 * self.mass(A) * dA ** 2 + self.pressure(A) * A / (self.gamma - 1.0)
-                + self.p_a * A)
+        return (0.5 * self.M * dA ** 2 + self.pressure(A) * A / (self.gamma - 1.0)
+                + self.p_e * A)
 
     def equilibrium_area(self):
-        return self.A_c * (self.p_c / self.p_a) ** (1.0 / self.gamma)
+        return self.A_c * (self.p_c / self.p_e) ** (1.0 / self.gamma)
 
 
 def linear_frequency(pk: BagnoldPocket) -> float:
     """omega (rad/s) of small oscillations about the equilibrium area."""
-    Ae = pk.equilibrium_area()
-    return math.sqrt(pk.gamma * pk.p_a / (Ae * float(pk.mass(Ae))))
+    return math.sqrt(pk.gamma * pk.p_e / (pk.equilibrium_area() * pk.M))
 
 
 @dataclass(frozen=True)
@@ -82,10 +83,7 @@ class PocketSolution:
 def solve_pocket(pk: BagnoldPocket, t_end: float, n: int = 4001) -> PocketSolution:
     """The pocket model from closure (t = 0) to t_end (DOP853, rtol 1e-10)."""
     def rhs(_t, y):
-        A, dA = y
-        M = float(pk.mass(A))
-        dM = -pk.rho / (2.0 * math.pi * A)
-        return [dA, (float(pk.pressure(A)) - pk.p_a - 0.5 * dM * dA * dA) / M]
+        return [y[1], (float(pk.pressure(y[0])) - pk.p_e) / pk.M]
 
     def turn(_t, y):        # dA/dt = 0 from below: a pressure maximum (area minimum)
         return y[1]
@@ -104,27 +102,22 @@ def solve_pocket(pk: BagnoldPocket, t_end: float, n: int = 4001) -> PocketSoluti
 
 def pocket_cycles(t, p) -> dict:
     """The pocket pressure trace's closure (first finite value), its pressure
-    maxima (each the largest value between two crossings of its mean), the
-    first maximum and the mean period between maxima."""
+    maxima (scipy's find_peaks, prominence 5 % of the trace's range: the
+    oscillation decays), the first maximum, the first period (between the
+    first two maxima) and the mean period between maxima."""
+    from scipy.signal import find_peaks
     t = np.asarray(t, dtype=float)
     p = np.asarray(p, dtype=float)
     ok = np.isfinite(p)
     if not ok.any():
         return {}
-    k0 = int(np.argmax(ok))
-    tt, pp = t[k0:], p[k0:]
-    fin = np.isfinite(pp)
-    tt, pp = tt[fin], pp[fin]
-    mean = 0.5 * (pp.max() + pp.min()) if pp.size else math.nan
-    above = pp > mean
-    # runs of 'above': one maximum per run
-    edges = np.flatnonzero(np.diff(above.astype(np.int8)) != 0) + 1
-    bounds = np.concatenate(([0], edges, [pp.size]))
-    peaks = [int(a + np.argmax(pp[a:b])) for a, b in zip(bounds[:-1], bounds[1:]) if above[a]]
+    tt, pp = t[ok], p[ok]
+    peaks = find_peaks(pp, prominence=0.05 * (pp.max() - pp.min()))[0]
     out = {"pocket_closed_at": float(tt[0]), "pocket_peaks": len(peaks)}
-    if peaks:
+    if len(peaks):
         out.update(pocket_p_max=float(pp[peaks[0]]), pocket_t_max=float(tt[peaks[0]]))
     if len(peaks) > 1:
+        out["pocket_first_period"] = float(tt[peaks[1]] - tt[peaks[0]])
         out["pocket_period"] = float((tt[peaks[-1]] - tt[peaks[0]]) / (len(peaks) - 1))
     return out
 
@@ -136,3 +129,49 @@ def wall_impulse(t, z, wp, p0) -> float:
     g = np.nan_to_num(np.asarray(wp, dtype=float) - p0, nan=0.0)
     force = np.trapezoid(g, np.asarray(z, dtype=float), axis=0)
     return float(np.trapezoid(force, np.asarray(t, dtype=float)))
+
+
+def added_mass(liquid, pocket, dx: float, rho: float) -> float:
+    """The effective mass M (kg/m^2 per unit depth: kinetic energy M A'^2 / 2)
+    of the pocket's area mode from the potential flow of the liquid around it
+    (docs/METHOD.md §5.4), on a grid of square cells of side dx: ``liquid``,
+    ``pocket`` (nx, ny) bool; every other cell inside the grid is ambient gas
+    (a free surface, phi = 0 half a cell beyond the liquid); the grid's edges
+    are walls (dphi/dn = 0). The pocket's boundary faces carry a uniform
+    outflow A' / (their total length); finite volumes, five-point fluxes. By
+    Green's identity T = (rho/2) * boundary integral of phi dphi/dn, which for
+    A' = 1 leaves the pocket faces: M = -rho sum(phi_face) dx / P."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.linalg import spsolve
+    nx, ny = liquid.shape
+    idx = -np.ones((nx, ny), np.int64)
+    cells = np.argwhere(liquid)
+    n = len(cells)
+    idx[cells[:, 0], cells[:, 1]] = np.arange(n)
+    rows, cols, vals = [], [], []
+    diag = np.zeros(n)
+    n_face = np.zeros(n)
+    k = np.arange(n)
+    for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1)):
+        ni, nj = cells[:, 0] + di, cells[:, 1] + dj
+        inside = (ni >= 0) & (ni < nx) & (nj >= 0) & (nj < ny)
+        nb = np.full(n, -1, np.int64)
+        nb[inside] = idx[ni[inside], nj[inside]]
+        liq = nb >= 0
+        pk = np.zeros(n, bool)
+        pk[inside] = pocket[ni[inside], nj[inside]]
+        gas = inside & ~liq & ~pk
+        rows.append(k[liq]), cols.append(nb[liq]), vals.append(np.ones(liq.sum()))
+        diag[liq] -= 1.0
+        diag[gas] -= 2.0          # phi = 0 half a cell away
+        n_face += pk
+    P = n_face.sum()              # pocket faces (times dx: the boundary's length)
+    if P == 0:
+        raise ValueError("no liquid cell borders the pocket")
+    b = n_face / P                # outflux A' dx / (P dx) per face, A' = 1
+    rows.append(k), cols.append(k), vals.append(diag)
+    A = coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
+                   shape=(n, n)).tocsr()
+    phi = spsolve(A, b)
+    # T = (rho/2) sum over pocket faces of phi * (-1/(P dx)) * dx, and M = 2 T
+    return float(-rho * np.sum(phi * n_face) / P)

@@ -57,6 +57,8 @@ CHECK_EVERY = 2.5e-4
 #: The crest tip has arrived when its foremost particle's centre is this many
 #: of its spacings from the wall (one gas particle left between).
 ARRIVAL = 1.5
+#: The pocket's area rate at closure: a linear fit over this many seconds.
+CLOSURE_FIT = 2.0e-3
 #: Gas particles closer than this many mean spacings (sqrt of their volumes) are linked.
 LINK = 1.5
 
@@ -225,7 +227,64 @@ class WaveImpact2D(Case):
             cyc = pocket_cycles(np.asarray(ds["time"].values, dtype=float),
                                 np.asarray(ds["pocket_pressure"].values, dtype=float))
             out.update(cyc)
+            ref = self.reference_model(scene, ds)
+            if ref is not None:
+                from sphimpact.wave_theory import solve_pocket
+                t = np.asarray(ds["time"].values, dtype=float)
+                sol = solve_pocket(ref, max(float(t[-1]) - cyc["pocket_closed_at"], 1e-6))
+                out.update(ref_effective_mass=ref.M, ref_p_max=sol.p_max,
+                           ref_t_max=cyc["pocket_closed_at"] + sol.t_max, ref_period=sol.period)
+                if "pocket_p_max" in cyc:
+                    out["p_max_error"] = cyc["pocket_p_max"] / sol.p_max - 1.0
+                if "pocket_period" in cyc and np.isfinite(sol.period):
+                    out["first_period"] = cyc["pocket_first_period"]
+                    out["period_error"] = cyc["pocket_first_period"] / sol.period - 1.0
         return out
+
+    def reference_model(self, scene, ds):
+        """The Bagnold-type pocket model (sphimpact/wave_theory.py) of a stored
+        run, from the pocket measured at closure: its area, pressure and area
+        rate (a linear fit over CLOSURE_FIT seconds), the effective mass of the
+        liquid region in the first snapshot after closure (rasterised on
+        cells of dx/2 by the nearest particle) and the hydrostatic head of the
+        crest top above the pocket's centroid. None before closure."""
+        import numpy as np
+        from scipy.spatial import cKDTree
+
+        from sphimpact.wave_theory import BagnoldPocket, added_mass
+        t = np.asarray(ds["time"].values, dtype=float)
+        pp = np.asarray(ds["pocket_pressure"].values, dtype=float)
+        area = np.asarray(ds["pocket_area"].values, dtype=float)
+        ok = np.flatnonzero(np.isfinite(pp) & np.isfinite(area))
+        st = np.asarray(ds["snapshot_time"].values, dtype=float)
+        if ok.size < 3:
+            return None
+        i0 = ok[0]
+        after = np.flatnonzero(st >= t[i0])
+        if after.size == 0:
+            return None
+        fit = ok[t[ok] <= t[i0] + CLOSURE_FIT]
+        dA = float(np.polyfit(t[fit], area[fit], 1)[0]) if fit.size > 1 else 0.0
+        k = int(after[0])
+        x, y = ds["x"].values[k], ds["y"].values[k]
+        phase = ds["phase"].values[k].astype(int)
+        names = [str(n) for n in ds["phase_name"].values]
+        il, ipk = names.index("liquid"), names.index("pocket")
+        g = scene.data["geometry"]
+        dxg = 0.5 * scene.data["numerics"]["dx"]
+        nx, ny = int(round(g["length"] / dxg)), int(round(g["height"] / dxg))
+        X, Y = np.meshgrid((np.arange(nx) + 0.5) * dxg, (np.arange(ny) + 0.5) * dxg,
+                           indexing="ij")
+        nearest = cKDTree(np.c_[x, y]).query(np.c_[X.ravel(), Y.ravel()])[1]
+        cell = phase[nearest].reshape(nx, ny)
+        rho = scene.data["phases"]["liquid"]["rho0"]
+        M = added_mass(cell == il, cell == ipk, dxg, rho)
+        depth = g["crest_top"] - float(np.mean(y[phase == ipk]))
+        gas = scene.data["phases"]["gas"]
+        p_a = gas["rho0"] * gas["c0"] ** 2 / gas["gamma"]
+        return BagnoldPocket(A_c=float(area[i0]), dA_c=dA, p_c=float(pp[i0]),
+                             p_e=p_a + rho * scene.get("scene.gravity") * depth, M=M,
+                             gamma=gas["gamma"])
 
 
 class PocketMonitor:

@@ -27,8 +27,8 @@ from sphimpact.engine.diagnostics import (INTERRUPTED, NON_FINITE, diagnostic_ro
 from sphimpact.engine.integrator import INTEGRATORS, table_arrays
 from sphimpact.engine.state import (StateLayout, control, empty_neighbour_list, primitives,
                                     workspace)
-from sphimpact.engine.stepper import (MODE_ADVANCE, MODE_DT, MODE_RHS, WM, Params, Switches,
-                                      stepper)
+from sphimpact.engine.stepper import (MODE_ADVANCE, MODE_DT, MODE_RHS, WL, WM, Params,
+                                      Switches, stepper)
 from sphimpact.errors import InputError
 from sphimpact.jit import dim_tag
 from sphimpact.physics.effects import EFFECTS, KEY_PATHS, effect, key_value, key_values
@@ -209,6 +209,8 @@ class Engine:
             pts = p.motion.probes_now
         out = record(y, n, self.phase, p.eos, self.ws.rho, self.ws.p, self.ws.h, self.grav,
                      pts, p.iprobe, p.lo, p.hi, col, pden)
+        if self.switches.walls:
+            col[p.effect_rows[WL] - self.rows.probe] = 0.0
         if self.switches.wall_motion:
             record_motion(p.motion, self.t, col, p.effect_rows[WM] - self.rows.probe)
         return out
@@ -241,8 +243,9 @@ class Engine:
         return self.local_dt(y)
 
     def record_start(self, y, buf):
-        """Column 0 of buf: the probes and diagnostics of the initial state (the
-        effects' columns are NaN unless they are recorded here: wall_motion's are)."""
+        """Column 0 of buf: the probes and diagnostics of the initial state (an
+        effect's columns are NaN unless recorded here, as walls' and
+        wall_motion's are)."""
         rows = self.rows
         col = np.full(n_record(rows), np.nan)
         self.record_into(y, self.n, col, np.zeros(0))
@@ -305,7 +308,7 @@ class Engine:
         entraps). The Verlet list, whose pair classes depend on the phases, is
         rebuilt at the next stage."""
         self.phase[np.isin(self.ws.order, ids)] = k
-        self.nl.x_build[:] = np.nan       # (fails the Verlet check: a rebuild)
+        self.nl.x_build[:] = np.inf       # (an infinite displacement fails the Verlet check)
 
     def final_void(self, y):
         """(min filling ratio, void-flagged particles) of the state y."""

@@ -85,11 +85,13 @@ from sphimpact.physics.renormalisation import (invert_moments, moments_fluid, mo
 from sphimpact.physics.shifting import (kernel_sums, phase_speed_max, shifting_finish,
                                         shifting_gradient_same)
 from sphimpact.physics.wall_motion import probes_at, record_motion, walls_at
-from sphimpact.physics.walls import ghost_list, ghost_positions, update_ghosts
+from sphimpact.physics.walls import (ghost_list, ghost_positions, reflect_at_walls,
+                                     update_ghosts)
 
 MODE_ADVANCE, MODE_RHS, MODE_DT = 0, 1, 2
 
-WM = effect_index("wall_motion")    # its row in par.effect_rows
+WL = effect_index("walls")          # their rows in par.effect_rows
+WM = effect_index("wall_motion")
 
 # Where a step is (ctl.at), and what the stepper returns (its first value).
 AT_STEP, AT_DT, AT_STAGE, AT_STAGE_READY, AT_UPDATE, AT_RECORD = range(6)
@@ -384,6 +386,14 @@ def stepper(sw: Switches):
                 rk_update(y, ks, par.rk_b, dt)
                 t += dt
                 nstep += 1
+                if WALLS:
+                    # the safeguard against particles carried through a wall
+                    walls = par.walls
+                    if WALL_MOTION:
+                        walls_at(par.motion, par.walls, t)
+                        walls = par.motion.walls_now
+                    xe, _, me, qe = particle_fields(y, d)
+                    ws.reflections[0] += reflect_at_walls(xe, me, qe, n_own, walls)
                 at = AT_RECORD
                 if sync:
                     need = NEED_STATE       # halo rows of the new state
@@ -396,6 +406,9 @@ def stepper(sw: Switches):
                     pts = par.motion.probes_now
                 status, bad = record(y, n_own, phase, eos, rho, p, h, par.grav, pts,
                                      par.iprobe, par.lo, par.hi, ws.col, ws.pden)
+                if WALLS:
+                    ws.col[par.effect_rows[WL] - rows.probe] = ws.reflections[0]
+                    ws.reflections[0] = 0.0
                 if WALL_MOTION:
                     record_motion(par.motion, t, ws.col, par.effect_rows[WM] - rows.probe)
                 at = AT_STEP

@@ -413,7 +413,7 @@ class DecomposedEngine:
         """engine/assembly.Engine.set_phase on this rank's owned and halo rows
         (every rank calls it with the same ids)."""
         self.eng.phase[np.isin(self.gid, ids)] = k
-        self.eng.nl.x_build[:] = np.nan
+        self.eng.nl.x_build[:] = np.inf   # (fails the Verlet check: a rebuild)
 
     def final_void(self, y):
         ok = True

@@ -278,3 +278,36 @@ def with_ghosts(x, v0, u, omega, m, rho, p, c, h, phase, eos, walls, gvec):
         he[k] = gl.g_h[g]
         phasee[k] = phase[i]
     return xe, v0e, ue, omegae, me, rhoe, pe, ce, he, phasee, src
+
+
+@njit(cache=True)
+def reflect_at_walls(x, m, q, n, walls):
+    """Specular reflection of the particles [0, n) (positions x, masses m,
+    momenta q, views of the packed state) that a step carried behind a wall
+    (docs/METHOD.md §3.2): the position is mirrored back into the fluid and
+    the normal momentum relative to the wall, if it still points out,
+    reversed (an elastic collision: the wall takes the impulse). A safeguard,
+    not the wall model: the mirror ghosts' normal force on a particle
+    vanishes as it reaches the plane (the pair gradient of its own mirror goes
+    to zero with the distance, its neighbours' mirrored pairs cancel theirs),
+    so a light particle shoved against a wall, e.g. the last gas particle of a
+    film under an impacting crest, can be carried through. Returns how many
+    reflections were made."""
+    d = x.shape[0]
+    count = 0
+    for i in range(n):
+        for w in range(walls.shape[0]):
+            delta = 0.0
+            qn = 0.0
+            for a in range(d):
+                nrm = walls[w, WALL_NORMAL, a]
+                delta += (x[a, i] - walls[w, WALL_POINT, a]) * nrm
+                qn += (q[a, i] - m[i] * walls[w, WALL_VELOCITY, a]) * nrm
+            if delta < 0.0:
+                count += 1
+                for a in range(d):
+                    nrm = walls[w, WALL_NORMAL, a]
+                    x[a, i] -= 2.0 * delta * nrm
+                    if qn < 0.0:
+                        q[a, i] -= 2.0 * qn * nrm
+    return count

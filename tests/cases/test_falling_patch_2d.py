@@ -241,6 +241,8 @@ def test_coarse_r1(coarse_r1):
     assert m["mass_error"] < 1e-12, m
     assert m["gas_in_liquid_end"] == 0, m
     assert m["filling_min"] > 0.8, m
+    # the walls' reflection safeguard never acts here (docs/METHOD.md §3.2)
+    assert np.nansum(ds["wall_reflections"].values) == 0
 
 
 def test_trace_helpers_on_synthetic_signals():

@@ -64,6 +64,8 @@ def test_mass_per_phase_is_conserved_and_no_mass_crosses_interface(r1):
     assert np.max(np.abs(m / m[:, :1] - 1.0)) < 1e-12
     # every particle keeps its phase
     assert (res.snapshots["phase"] == res.snapshots["phase"][0]).all()
+    # the walls' reflection safeguard never acts (docs/METHOD.md §3.2)
+    assert np.sum(res.columns["wall_reflections"][1]) == 0
 
 
 def test_energy_never_rises(r1):

@@ -93,6 +93,8 @@ def test_outputs_are_the_pocket_phase_series(cycle):
     area = 4 * ds["phase_volume"].values[k, 0]
     assert ds["pocket_radius"].values[0] == pytest.approx(math.sqrt(area / math.pi), rel=1e-14)
     assert np.array_equal(ds["pocket_pressure"].values, ds["phase_pressure"].values[k])
+    # the walls' reflection safeguard never acts here (docs/METHOD.md §3.2)
+    assert np.nansum(ds["wall_reflections"].values) == 0
 
 
 def test_one_cycle_against_rayleigh_plesset_without_void(cycle):

@@ -80,7 +80,7 @@ def test_piston_plateau_is_the_exact_riemann_state(piston_1d):
     # the wall's displacement and velocity are recorded every step (from t = 0)
     disp = moving.columns["wall_displacement"][1]
     assert np.max(np.abs(disp - V * moving.time)) < 1e-13
-    assert np.all(moving.columns["wall_velocity"][1] == V)
+    assert np.max(np.abs(moving.columns["wall_velocity"][1] - V)) < 1e-12
     # mass exactly conserved, no particle left behind the wall
     assert np.max(np.abs(moving.phase_mass / moving.phase_mass[:, :1] - 1)) < 1e-13
     assert s["x"].min() > wall

@@ -87,7 +87,7 @@ def test_bad_geometry_names_the_field(sets, field):
 
 
 # a coarse impact: the crest tip 1 m from the wall (dx 0.25 m, 1,536 particles)
-COARSE = {"numerics.dx": 0.25, "geometry.face_gap": 2.5, "numerics.t_end": 0.2,
+COARSE = {"numerics.dx": 0.25, "geometry.face_gap": 2.5, "numerics.t_end": 0.3,
           "output.snapshot_every": 0.01}
 
 
@@ -136,3 +136,39 @@ def test_outputs_are_stored_with_the_gauge_heights(coarse, tmp_path):
         s = sc.case.summary(ds, sc)
     assert s["wall_impulse"] > 0 and s["wall_pressure_max"] > res.p0
     assert s["pocket_peaks"] >= 1 and s["pocket_p_max"] > res.p0
+
+
+def test_first_compression_against_the_pocket_model(coarse, tmp_path):
+    """The Bagnold-type model (sphimpact/wave_theory.py) started from the
+    pocket at closure: observed at dx = 0.25 m, first peak +1.2 % (2.30 p0),
+    its time since closure +10 % (92.8 ms against 83.4 ms). Asserted: 5 %
+    and 20 % (a coarse, 4-particle crest; at dx = 0.125 m: -1.3 %, period
+    -5 %, docs/METHOD.md §8.6)."""
+    from sphimpact.io.store import to_dataset
+    sc, res = coarse
+    s = sc.case.summary(to_dataset(res), sc)
+    assert 300.0 < s["ref_effective_mass"] < 600.0     # kg/m^2 (half-source estimate ~480)
+    assert abs(s["p_max_error"]) < 0.05
+    closed = s["pocket_closed_at"]
+    assert (s["pocket_t_max"] - closed) == pytest.approx(s["ref_t_max"] - closed, rel=0.2)
+
+
+def test_relabelling_rebuilds_the_neighbour_list():
+    """Engine.set_phase (the pocket marker) changes the pair classes: the next
+    stage must rebuild the Verlet list (an infinite displacement fails its
+    check; a NaN would not: NaN comparisons are false)."""
+    from sphimpact.engine.assembly import Engine
+    sc = _scene(**COARSE)
+    setup = sc.case.build(sc)
+    eng = Engine(sc, setup)
+    y = setup.y.copy()
+    buf = np.zeros((eng.rows.n, 64))
+    eng.advance(y, 1.0, 1e-12, buf, budget=2)         # steps per call: the budget
+    builds = eng.n_builds
+    eng.advance(y, 1.0, 1e-12, buf, budget=1)
+    assert eng.step == 3 and eng.n_builds == builds    # the list is still valid
+    gas = np.flatnonzero(eng.phase == 0)[:5]
+    eng.set_phase(eng.ws.order[gas], 2)
+    eng.advance(y, 1.0, 1e-12, buf, budget=1)
+    assert eng.step == 4 and eng.n_builds == builds + 1
+    assert np.sum(eng.phase == 2) == 5

@@ -60,7 +60,7 @@ SCHEME_IDS = [f"{'ren' if r else 'plain'}-{['fo', 'mm', 'vl'][m * (1 + l)]}-"
 def switches(ren, mus, lim, rie, walls=False, interface=True):
     """The stepper's switch set of a scheme (no gravity, no shifting)."""
     return Switches(gravity=0, walls=int(walls), interface=int(interface), muscl=int(mus),
-                    renormalization=int(ren), shifting=0,
+                    renormalization=int(ren), shifting=0, wall_motion=0,
                     same_variant=same_phase_variant(bool(mus), lim, rie, False), riemann=rie)
 
 

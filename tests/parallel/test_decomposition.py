@@ -198,6 +198,28 @@ def test_moving_wall_run_on_ranks_equals_serial(mpiexec, clean_env, tmp_path):
             assert _rel(ds[name], ref.snapshots[name]) < 1e-11, name
 
 
+def test_wave_impact_on_two_ranks_equals_serial(mpiexec, clean_env, tmp_path):
+    """The pocket check gathers the particles from every rank and each rank
+    relabels its rows by particle id: the same closure, pocket and run."""
+    sets = ["numerics.dx=0.25", "geometry.face_gap=2.5", "numerics.t_end=0.15",
+            "output.snapshot_every=0.05"]
+    ref = simulate(load_scene("wave_impact_2d", sets))
+    args = ["wave_impact_2d"] + [a for s in sets for a in ("--set", s)]
+    with _run_on_ranks(mpiexec, clean_env, 2, args, tmp_path) as ds:
+        assert int(ds.attrs["n_steps"]) == ref.n_steps
+        # the same check at the same step (the times: the sums of the same steps)
+        for key in ("pocket_closure_time", "crest_arrival_time"):
+            assert float(ds.attrs[key]) == pytest.approx(ref.extra_attrs[key], rel=1e-12), key
+        assert int(ds.attrs["pocket_particles"]) == ref.extra_attrs["pocket_particles"]
+        assert _rel(ds["pocket_pressure"], ref.case_outputs["pocket_pressure"][2]) < 1e-10
+        assert _rel(ds["wall_pressure"], ref.probe_pressure) < 1e-10
+        assert np.array_equal(ds["phase"].values, ref.snapshots["phase"])
+        # round-off of the summation order grows through the impact (observed
+        # 6e-11 in x, 2e-10 in u at 0.15 s)
+        for name in ("x", "y", "u", "v", "p"):
+            assert _rel(ds[name], ref.snapshots[name]) < 1e-8, name
+
+
 def test_2d_patch_on_two_ranks_equals_serial(mpiexec, clean_env, tmp_path):
     sets = ["numerics.dx=0.25", "numerics.t_end=0.05", "output.snapshot_every=0.025"]
     ref = simulate(load_scene("falling_patch_2d", sets))

@@ -237,3 +237,23 @@ def test_3d_vertex_ghosts_point_reflection():
     ref = sorted({(sx * x0, sy * y0, sz * z0) for sx in (1, -1) for sy in (1, -1)
                   for sz in (1, -1)} - {(x0, y0, z0)})
     assert got == ref            # 7 images, the vertex one (-x, -y, -z) included
+
+
+def test_reflection_puts_particles_back_and_reverses_their_approach():
+    """walls.reflect_at_walls: a particle carried behind a wall is mirrored
+    back (specular reflection), its normal momentum relative to the wall
+    reversed if it still points out; particles inside are untouched."""
+    from sphimpact.physics.walls import reflect_at_walls
+    walls = np.array([[[0.0, 0.0], [1.0, 0.0], [0.5, 0.0]],      # x = 0, moving at +0.5 m/s
+                      [[0.0, 2.0], [0.0, -1.0], [0.0, 0.0]]])    # y = 2 (roof)
+    x = np.array([[-0.01, 0.3, 0.4], [1.0, 2.02, 1.0]])
+    m = np.array([2.0, 1.0, 1.0])
+    q = np.array([[-1.0, 0.1, -3.0], [0.2, 0.5, 0.0]])          # velocities -0.5, .., -3
+    x0, q0 = x.copy(), q.copy()
+    n = reflect_at_walls(x, m, q, 3, walls)
+    assert n == 2
+    assert x[0, 0] == pytest.approx(0.01) and x[1, 0] == 1.0
+    # relative normal momentum (q - m u_w).n = -1 - 1 = -2 -> +2: q = 2 + m u_w = 3
+    assert q[0, 0] == pytest.approx(3.0) and q[1, 0] == 0.2
+    assert x[1, 1] == pytest.approx(1.98) and q[1, 1] == pytest.approx(-0.5)
+    assert np.array_equal(x[:, 2], x0[:, 2]) and np.array_equal(q[:, 2], q0[:, 2])

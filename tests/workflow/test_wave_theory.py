@@ -8,14 +8,15 @@ import math
 import numpy as np
 import pytest
 
-from sphimpact.wave_theory import (BagnoldPocket, linear_frequency, pocket_cycles, solve_pocket,
-                                   wall_impulse)
+from sphimpact.wave_theory import (BagnoldPocket, added_mass, half_source_mass, linear_frequency,
+                                   pocket_cycles, solve_pocket, wall_impulse)
 
 P0 = 1.2 * 343.0 ** 2 / 1.4
+PE = P0 + 1000.0 * 9.81 * 2.5      # the ambient gas plus a 2.5 m head of water
 
 
-def _pocket(dA=-20.0, p_c=1.4 * P0, A_c=1.9):
-    return BagnoldPocket(A_c=A_c, dA_c=dA, p_c=p_c, p_a=P0, rho=1000.0, gamma=1.4, D=2.5)
+def _pocket(dA=-12.5, p_c=1.435 * P0, A_c=1.87):
+    return BagnoldPocket(A_c=A_c, dA_c=dA, p_c=p_c, p_e=PE, M=410.0, gamma=1.4)
 
 
 def test_energy_is_conserved():
@@ -29,9 +30,8 @@ def test_energy_is_conserved():
 
 
 def test_small_oscillations_have_the_linear_frequency():
-    base = _pocket()
-    Ae = base.equilibrium_area()
-    pk = _pocket(dA=1e-4 * Ae, p_c=P0, A_c=Ae)   # at equilibrium, a tiny kick
+    Ae = _pocket().equilibrium_area()
+    pk = _pocket(dA=1e-4 * Ae, p_c=PE, A_c=Ae)   # at equilibrium, a tiny kick
     w = linear_frequency(pk)
     sol = solve_pocket(pk, 5 * 2 * math.pi / w)
     # amplitude 1e-5 of A_e / period: the nonlinear shift is O(amplitude^2)
@@ -39,28 +39,26 @@ def test_small_oscillations_have_the_linear_frequency():
 
 
 def test_linear_frequency_is_the_potentials_curvature():
-    """omega^2 = U''(A_e) / M(A_e), U(A) = p A / (gamma - 1) + p_a A, by
-    central differences."""
+    """omega^2 = U''(A_e) / M, U(A) = p A / (gamma - 1) + p_e A, by central
+    differences."""
     pk = _pocket()
     Ae = pk.equilibrium_area()
     h = 1e-4 * Ae
 
     def U(A):
-        return float(pk.pressure(A)) * A / (pk.gamma - 1.0) + pk.p_a * A
+        return float(pk.pressure(A)) * A / (pk.gamma - 1.0) + pk.p_e * A
     curv = (U(Ae + h) - 2 * U(Ae) + U(Ae - h)) / h ** 2
-    assert linear_frequency(pk) == pytest.approx(math.sqrt(curv / float(pk.mass(Ae))), rel=1e-6)
+    assert linear_frequency(pk) == pytest.approx(math.sqrt(curv / pk.M), rel=1e-6)
 
 
-def test_effective_mass_is_the_half_source_energy():
-    """M(A) A'^2 / 2 equals the kinetic energy of the half-plane potential flow
-    of a source of strength 2 A' with its image sink across the free surface,
-    integrated numerically outside the half disc of area A (rho = 1, A' = 1)."""
+def test_half_source_mass_is_the_flows_energy():
+    """M A'^2 / 2 of half_source_mass equals the kinetic energy of the
+    half-plane potential flow of a source of strength 2 A' with its image sink
+    across the free surface, integrated numerically outside the half disc of
+    area A (rho = 1, A' = 1)."""
     D, A = 3.0, 0.8
-    R = math.sqrt(2 * A / math.pi)
-    pk = BagnoldPocket(A_c=A, dA_c=0.0, p_c=P0, p_a=P0, rho=1.0, gamma=1.4, D=D)
     q = 2.0     # full-source strength for A' = 1 (the wall halves it)
-    # |grad phi|^2 of source at 0 and sink at (0, 2D) (free surface y = D: phi = 0),
-    # integrated over the half-plane x > 0, y < D, outside r < R, in polar cells
+    R = math.sqrt(2 * A / math.pi)
     r = np.geomspace(R, 400 * D, 3000)
     th = np.linspace(-math.pi / 2, math.pi / 2, 2001)
     rr, tt = np.meshgrid(0.5 * (r[1:] + r[:-1]), 0.5 * (th[1:] + th[:-1]), indexing="ij")
@@ -72,7 +70,24 @@ def test_effective_mass_is_the_half_source_energy():
     T = 0.5 * np.sum(((ux ** 2 + uy ** 2) * area)[inside])
     # the point source's energy outside r = R, against M/2 = ln(2D/R)/(2 pi): the
     # image's field across the small disc adds O((R/2D)^2) (here 1 %)
-    assert T == pytest.approx(0.5 * float(pk.mass(A)), rel=0.02)
+    assert T == pytest.approx(0.5 * half_source_mass(A, D, 1.0), rel=0.02)
+
+
+def test_added_mass_of_a_half_annulus():
+    """added_mass on a grid: a half-disc pocket of radius R on the wall x = 0,
+    liquid out to radius S, gas beyond (phi = 0 at r = S): the exact added mass
+    is rho ln(S/R) / pi (radial flow u = A'/(pi r))."""
+    R, S, dx = 1.0, 4.0, 0.02
+    n = int(round(1.2 * S / dx))
+    xc = (np.arange(n) + 0.5) * dx
+    yc = (np.arange(2 * n) - n + 0.5) * dx
+    X, Y = np.meshgrid(xc, yc, indexing="ij")
+    r = np.hypot(X, Y)
+    pocket = r < R
+    liquid = (r >= R) & (r < S)
+    M = added_mass(liquid, pocket, dx, 1000.0)
+    # staircase boundaries at dx = R/50 (observed below 1 %)
+    assert M == pytest.approx(1000.0 * math.log(S / R) / math.pi, rel=0.02)
 
 
 def test_pocket_cycles_of_a_synthetic_trace():
