@@ -209,9 +209,10 @@ class Engine:
             pts = p.motion.probes_now
         out = record(y, n, self.phase, p.eos, self.ws.rho, self.ws.p, self.ws.h, self.grav,
                      pts, p.iprobe, p.lo, p.hi, col, pden)
-        if self.switches.walls:
+        # the effects' columns, when col holds them (rows probe .. fill - 1)
+        if self.switches.walls and col.shape[0] > p.effect_rows[WL] - self.rows.probe:
             col[p.effect_rows[WL] - self.rows.probe] = 0.0
-        if self.switches.wall_motion:
+        if self.switches.wall_motion and col.shape[0] > p.effect_rows[WM] + 1 - self.rows.probe:
             record_motion(p.motion, self.t, col, p.effect_rows[WM] - self.rows.probe)
         return out
 
