@@ -142,7 +142,7 @@ def test_first_compression_against_the_pocket_model(coarse, tmp_path):
     """The Bagnold-type model (sphimpact/wave_theory.py) started from the
     pocket at closure: observed at dx = 0.25 m, first peak +1.2 % (2.30 p0),
     its time since closure +10 % (92.8 ms against 83.4 ms). Asserted: 5 %
-    and 20 % (a coarse, 4-particle crest; at dx = 0.125 m: -1.3 %, period
+    and 20 % (a coarse, 4-particle crest; at dx = 0.125 m: +0.5 %, period
     -5 %, docs/METHOD.md §8.6)."""
     from sphimpact.io.store import to_dataset
     sc, res = coarse

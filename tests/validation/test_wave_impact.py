@@ -1,5 +1,5 @@
 """Wave impact with an entrapped gas pocket at dx = 0.125 m, three pocket
-oscillations (1.6 s; 6,144 particles, ~12,000 steps, ~10 min on 2 cores):
+oscillations (1.6 s; 6,144 particles, 11,916 steps, ~10 min on 2 idle cores):
 the acceptance of the wave-impact issue (docs/METHOD.md §8.6). Slow: run with
 ``pytest -m slow``."""
 import numpy as np
@@ -20,8 +20,8 @@ def run():
 
 
 def test_pocket_compresses_and_expands_three_times_without_void(run):
-    """Observed (1.8 s): pressure maxima 2.30, 1.73, 1.52, 1.37, 1.24 p0 at
-    0.137, 0.562, 0.948, 1.274, 1.557 s; minima 0.85, 0.79, 0.78, 0.79 p0
+    """Observed: pressure maxima 2.30, 1.72, 1.52, 1.38, 1.25 p0 at 0.137,
+    0.562, 0.948, 1.272, 1.553 s; minima 0.85, 0.79, 0.78, 0.79 p0
     (the pocket expands below the ambient pressure); no void-flagged particle,
     filling ratio >= 0.83."""
     sc, res, ds = run
@@ -40,7 +40,7 @@ def test_pocket_compresses_and_expands_three_times_without_void(run):
 
 
 def test_first_oscillation_against_the_pocket_model(run):
-    """Observed: first peak -1.3 % of the model's, first period -5.1 %
+    """Observed: first peak +0.5 % of the model's, first period -5.0 %
     (0.425 s against 0.448 s). Asserted: the issue's 10 % on the period, 5 %
     on the peak."""
     sc, res, ds = run
