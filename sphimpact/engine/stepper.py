@@ -74,7 +74,7 @@ from sphimpact.engine.threads import (geometry_threaded, pair_vectors_threaded,
                                       shifting_threaded, sums_threaded, thread_count)
 from sphimpact.jit import variant
 from sphimpact.physics import fluxes as F
-from sphimpact.physics.effects import EFFECT_NAMES, effect_index
+from sphimpact.physics.effects import EFFECT_NAMES, effect_index, key_index
 from sphimpact.physics.fluxes import ACOUSTIC
 from sphimpact.physics.gravity import body_force, time_step_limit
 from sphimpact.physics.kernels import SUPPORT
@@ -90,6 +90,7 @@ from sphimpact.physics.walls import (ghost_list, ghost_positions, reflect_at_wal
 
 MODE_ADVANCE, MODE_RHS, MODE_DT = 0, 1, 2
 
+KREFLECT = key_index("numerics.wall_reflection")   # its value in par.keys
 WL = effect_index("walls")          # their rows in par.effect_rows
 WM = effect_index("wall_motion")
 
@@ -386,8 +387,9 @@ def stepper(sw: Switches):
                 rk_update(y, ks, par.rk_b, dt)
                 t += dt
                 nstep += 1
-                if WALLS:
-                    # the safeguard against particles carried through a wall
+                if WALLS and par.keys[KREFLECT] > 0.5:
+                    # numerics.wall_reflection: the safeguard against particles
+                    # carried through a wall (physics/walls.py reflect_at_walls)
                     walls = par.walls
                     if WALL_MOTION:
                         walls_at(par.motion, par.walls, t)

@@ -154,6 +154,7 @@ EFFECTS: tuple[Effect, ...] = (
         "walls",
         "mirror-particle walls and symmetry planes (slip), wall pair loop (physics/walls.py)",
         implied=lambda scene: scene.case.has_walls(scene.data),
+        keys=(Key("numerics.wall_reflection", Bool(), False),),
         arrays=(WorkArray("reflections", lambda d, n, nt: (1,), fill=0.0,
                           doc="reflections at walls in the current step (walls.reflect_at_walls)"),),
         columns=(Column("wall_reflections", "1", "particles reflected back into the fluid at "
