@@ -1,5 +1,5 @@
 """Moving walls: a wall whose position follows a prescribed motion
-(docs/METHOD.md §3.4).
+(docs/METHOD.md §3.5).
 
 A moving wall slides along its inward normal n: its point is p_w(t) = p_w0 +
 s(t) n and its velocity u_w(t) = s'(t) n (s > 0: into the fluid). Its mirror
@@ -40,7 +40,6 @@ SINE_KNOTS = 512
 WallMotion = namedtuple("WallMotion", ["moving", "knots_t", "knots_s", "knots_v", "n_knots",
                                        "period", "walls_now", "walls_build", "probe_wall",
                                        "probes_now"])
-
 
 
 # ---------------------------------------------------------------------------
@@ -99,8 +98,7 @@ def displacement(knots, tau):
 
 def scene_knots(scene):
     """The knots (t, s, v, period) of a scene's wall motion."""
-    keys = {k: v for k, v in scene.data.get("wall_motion", {}).items()}
-    return motion_knots(keys, float(scene.data["numerics"]["t_end"]))
+    return motion_knots(dict(scene.data.get("wall_motion", {})), float(scene.data["numerics"]["t_end"]))
 
 
 def engine_motion(scene, setup, active, walls, probes, lo, hi):

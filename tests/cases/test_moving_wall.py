@@ -1,4 +1,4 @@
-"""Moving walls in runs (the ``wall_motion`` effect, docs/METHOD.md §3.4):
+"""Moving walls in runs (the ``wall_motion`` effect, docs/METHOD.md §3.5):
 
 * Galilean invariance: a wall moving at V into gas at rest is, in the wall's
   frame, the gas moving at -V onto a fixed wall (the same run to round-off);
