@@ -141,37 +141,15 @@ def added_mass(liquid, pocket, dx: float, rho: float) -> float:
     outflow A' / (their total length); finite volumes, five-point fluxes. By
     Green's identity T = (rho/2) * boundary integral of phi dphi/dn, which for
     A' = 1 leaves the pocket faces: M = -rho sum(phi_face) dx / P."""
-    from scipy.sparse import coo_matrix
     from scipy.sparse.linalg import spsolve
-    nx, ny = liquid.shape
-    idx = -np.ones((nx, ny), np.int64)
-    cells = np.argwhere(liquid)
-    n = len(cells)
-    idx[cells[:, 0], cells[:, 1]] = np.arange(n)
-    rows, cols, vals = [], [], []
-    diag = np.zeros(n)
-    n_face = np.zeros(n)
-    k = np.arange(n)
-    for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1)):
-        ni, nj = cells[:, 0] + di, cells[:, 1] + dj
-        inside = (ni >= 0) & (ni < nx) & (nj >= 0) & (nj < ny)
-        nb = np.full(n, -1, np.int64)
-        nb[inside] = idx[ni[inside], nj[inside]]
-        liq = nb >= 0
-        pk = np.zeros(n, bool)
-        pk[inside] = pocket[ni[inside], nj[inside]]
-        gas = inside & ~liq & ~pk
-        rows.append(k[liq]), cols.append(nb[liq]), vals.append(np.ones(liq.sum()))
-        diag[liq] -= 1.0
-        diag[gas] -= 2.0          # phi = 0 half a cell away
-        n_face += pk
+
+    from sphimpact.grid_laplace import five_point_system
+    sys_ = five_point_system(liquid, ~liquid & ~pocket)
+    n_face = sum((kind == 3).astype(float) for kind in sys_.faces.values())
     P = n_face.sum()              # pocket faces (times dx: the boundary's length)
     if P == 0:
         raise ValueError("no liquid cell borders the pocket")
-    b = n_face / P                # outflux A' dx / (P dx) per face, A' = 1
-    rows.append(k), cols.append(k), vals.append(diag)
-    A = coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                   shape=(n, n)).tocsr()
-    phi = spsolve(A, b)
+    # outflux A' dx / (P dx) per pocket face, A' = 1; the grid's edges are walls
+    phi = spsolve(sys_.A, n_face / P)
     # T = (rho/2) sum over pocket faces of phi * (-1/(P dx)) * dx, and M = 2 T
     return float(-rho * np.sum(phi * n_face) / P)

@@ -155,36 +155,13 @@ def incompressible_pressure(liquid, dx, rho, grav, p_surface):
     divergence-free, -grad p / rho + g with lap p = -rho grad u : grad u^T,
     which vanishes for u = (U(y), 0). Five-point stencil, solved directly
     (scipy.sparse). Returns p (nx, ny), NaN outside the liquid."""
-    from scipy.sparse import coo_matrix
     from scipy.sparse.linalg import spsolve
-    nx, ny = liquid.shape
-    idx = -np.ones((nx, ny), np.int64)
-    cells = np.argwhere(liquid)
-    idx[cells[:, 0], cells[:, 1]] = np.arange(len(cells))
-    rows, cols, vals = [], [], []
-    b = np.zeros(len(cells))
-    diag = np.zeros(len(cells))
-    for di, dj in ((1, 0), (-1, 0), (0, 1), (0, -1)):
-        ni, nj = cells[:, 0] + di, cells[:, 1] + dj
-        inside = (ni >= 0) & (ni < nx) & (nj >= 0) & (nj < ny)
-        nb = np.full(len(cells), -1, np.int64)
-        nb[inside] = idx[ni[inside], nj[inside]]
-        liq = nb >= 0
-        gas = inside & ~liq
-        k = np.arange(len(cells))
-        # a liquid neighbour: (p_j - p_i)
-        rows.append(k[liq]), cols.append(nb[liq]), vals.append(np.ones(liq.sum()))
-        diag[liq] -= 1.0
-        # the free surface half a cell away: ghost 2 p_s - p_i, (p_ghost - p_i) = 2 (p_s - p_i)
-        diag[gas] -= 2.0
-        b[gas] -= 2.0 * p_surface
-        # a wall: the ghost mirrors p_i with the wall's normal gradient (floor: +rho g dx)
-        if dj == -1:
-            wall = ~inside
-            b[wall] -= rho * grav * dx
-    rows.append(np.arange(len(cells))), cols.append(np.arange(len(cells))), vals.append(diag)
-    A = coo_matrix((np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))),
-                   shape=(len(cells), len(cells))).tocsr()
-    p = np.full((nx, ny), np.nan)
-    p[cells[:, 0], cells[:, 1]] = spsolve(A, b)
-    return p
+
+    from sphimpact.grid_laplace import five_point_system
+    # every cell but the liquid is gas: a free surface (p - p_surface = 0 there)
+    sys_ = five_point_system(liquid, ~liquid)
+    # the free surface: ghost 2 p_s - p_i, i.e. -2 p_s on the right; the floor
+    # (the grid's edge below row 0): the ghost is p_i + rho g dx
+    b = (-2.0 * p_surface * sum((kind == 1).astype(float) for kind in sys_.faces.values())
+         - rho * grav * dx * (sys_.faces[(0, -1)] == 2))
+    return sys_.field(spsolve(sys_.A, b), liquid.shape)
