@@ -15,7 +15,8 @@ One stage, out = L(ys), effect by effect (physics/effects.py):
        pair geometry r, e, F of the listed pairs inside the support
     3. the kernel-sum filling ratio and the void flags at the first stage of a step
        (physics/shifting.py)
-       [shifting] transport velocity v0 = u + du (physics/shifting.py)
+       [shifting] transport velocity v0 = u + du (physics/shifting.py), and with
+       numerics.wall_standoff its approach to the walls slowed (physics/walls.py)
     4. [muscl] same-phase correction matrices and gradients (physics/muscl.py);
        [renormalization] correction matrices B_i and A_ij (physics/renormalisation.py)
     5. pair loops (physics/fluxes.py): same phase; [interface] two phases; [walls] ghosts
@@ -86,11 +87,12 @@ from sphimpact.physics.shifting import (kernel_sums, phase_speed_max, shifting_f
                                         shifting_gradient_same)
 from sphimpact.physics.wall_motion import probes_at, record_motion, walls_at
 from sphimpact.physics.walls import (ghost_list, ghost_positions, reflect_at_walls,
-                                     update_ghosts)
+                                     update_ghosts, wall_standoff)
 
 MODE_ADVANCE, MODE_RHS, MODE_DT = 0, 1, 2
 
-KREFLECT = key_index("numerics.wall_reflection")   # its value in par.keys
+KREFLECT = key_index("numerics.wall_reflection")   # their values in par.keys
+KSTANDOFF = key_index("numerics.wall_standoff")
 WL = effect_index("walls")          # their rows in par.effect_rows
 WM = effect_index("wall_motion")
 
@@ -292,6 +294,9 @@ def stepper(sw: Switches):
                                     nl.g_omega, u, phase, ws.umax, par.shift, ws.sgrad, ws.sflag,
                                     ws.v0s, dtag)
                     v0 = ws.v0s
+                    if WALLS and par.keys[KSTANDOFF] > 0.0:
+                        # numerics.wall_standoff: v0 keeps particles off the walls
+                        wall_standoff(x, omega, walls, par.keys[KSTANDOFF], v0)
                     if WALLS:   # the ghosts' transport velocity mirrors the shifted one
                         update_ghosts(x, v0, u, omega, rho, p, c, h, phase, eos, walls,
                                       par.gvec, nl, SUPPORT * hmax)

@@ -132,6 +132,14 @@ def _check_wall_motion(case, data: dict) -> None:
                                                    f"the scene puts it; got {s[0]!r})")
 
 
+def _check_standoff(case, data: dict) -> None:
+    """The wall standoff is a correction of the shifted transport velocity."""
+    num = data.get("numerics", {})
+    if num.get("wall_standoff", 0.0) > 0 and not num.get("shifting", False):
+        raise err("numerics.wall_standoff", "corrects the transport velocity of shifting: set "
+                                            "numerics.shifting = true, or wall_standoff = 0")
+
+
 def _threads(nt: int) -> int:
     """Per-thread copies exist only with more than one thread (engine/threads.py)."""
     return nt if nt > 1 else 0
@@ -197,19 +205,24 @@ EFFECTS: tuple[Effect, ...] = (
     Effect(
         "shifting",
         "particle shifting in the transport velocity, none across the interface "
-        "(physics/shifting.py)",
+        "(physics/shifting.py); with numerics.wall_standoff, no approach to the walls "
+        "closer than that fraction of the spacing (physics/walls.py)",
         implied=lambda scene: bool(key_value(scene, "numerics.shifting")),
         keys=(Key("numerics.shifting", Bool(), False),
               Key("numerics.shifting_coefficient",
                   Num("", lambda v: 0 < v <= 10, "must be in (0, 10] (shifting velocity "
                                                  "= coefficient * h * phase speed * grad C)"),
-                  2.0)),
+                  2.0),
+              Key("numerics.wall_standoff",
+                  Num("", lambda v: 0 <= v < 1, "must be in [0, 1) (a fraction of the particle "
+                                                "spacing; 0: off)"), 0.0)),
         arrays=(WorkArray("v0s", lambda d, n, nt: (d, n), fill=0.0,
                           doc="transport velocity v0 = u + du"),
                 WorkArray("sgrad", lambda d, n, nt: (d, n), doc="concentration gradient"),
                 WorkArray("sflag", lambda d, n, nt: (n,), dtype="int8",
                           doc="1: the particle has a neighbour of the other phase")),
         halo_supports=2,     # v0_j and j's interface flag: j's neighbours
+        check=_check_standoff,
     ),
     Effect(
         "wall_motion",

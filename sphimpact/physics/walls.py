@@ -281,6 +281,38 @@ def with_ghosts(x, v0, u, omega, m, rho, p, c, h, phase, eos, walls, gvec):
 
 
 @njit(cache=True)
+def wall_standoff(x, omega, walls, fraction, v0):
+    """The ALE wall standoff (docs/METHOD.md §3.2, ``numerics.wall_standoff``):
+    within delta_s = fraction * dx_i (dx_i = omega_i^(1/d)) of a wall, the
+    part of the transport velocity v0_i that approaches the wall is scaled by
+    delta / delta_s,
+
+        (v0_i - u_w).n  <-  (delta / delta_s) (v0_i - u_w).n     if it is < 0,
+
+    so that a particle slows down exponentially as it nears the plane and
+    never reaches it (delta(t) ~ exp(-|u_n| t / delta_s)); the fluid's own
+    velocity u is untouched and every ALE term is kept (the particle's
+    volume still follows the Riemann faces, so an approach the positions do
+    not make becomes compression: the wall's star pressure p + rho c u_n).
+    Every row (halo rows too: each depends on its own state only)."""
+    d = x.shape[0]
+    n = v0.shape[1]
+    for i in range(n):
+        ds = fraction * omega[i] ** (1.0 / d)
+        for w in range(walls.shape[0]):
+            delta = 0.0
+            vn = 0.0
+            for a in range(d):
+                nrm = walls[w, WALL_NORMAL, a]
+                delta += (x[a, i] - walls[w, WALL_POINT, a]) * nrm
+                vn += (v0[a, i] - walls[w, WALL_VELOCITY, a]) * nrm
+            if vn < 0.0 and delta < ds:
+                f = delta / ds if delta > 0.0 else 0.0
+                for a in range(d):
+                    v0[a, i] -= (1.0 - f) * vn * walls[w, WALL_NORMAL, a]
+
+
+@njit(cache=True)
 def reflect_at_walls(x, m, q, n, walls):
     """Specular reflection of the particles [0, n) (positions x, masses m,
     momenta q, views of the packed state) that a step carried behind a wall
