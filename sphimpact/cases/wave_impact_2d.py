@@ -52,12 +52,15 @@ from sphimpact.config.specs import LENGTH, Num, err, positive
 GEOMETRY = ("length", "height", "trough_depth", "crest_top", "body_length", "face_gap",
             "overhang", "crest_bottom")
 #: Checks of the pocket (closure, crest tip) every this many seconds of
-#: simulated time, from the start until the pocket has closed.
+#: simulated time at full scale (times sqrt(scene.scale) at model scale, so
+#: that a Froude-scaled run checks at the same instants), from the start
+#: until the pocket has closed.
 CHECK_EVERY = 2.5e-4
 #: The crest tip has arrived when its foremost particle's centre is this many
 #: of its spacings from the wall (one gas particle left between).
 ARRIVAL = 1.5
-#: The pocket's area rate at closure: a linear fit over this many seconds.
+#: The pocket's area rate at closure: a linear fit over this many seconds
+#: (full scale; times sqrt(scene.scale) at model scale).
 CLOSURE_FIT = 2.0e-3
 #: Gas particles closer than this many mean spacings (sqrt of their volumes) are linked.
 LINK = 1.5
@@ -263,7 +266,7 @@ class WaveImpact2D(Case):
         after = np.flatnonzero(st >= t[i0])
         if after.size == 0:
             return None
-        fit = ok[t[ok] <= t[i0] + CLOSURE_FIT]
+        fit = ok[t[ok] <= t[i0] + CLOSURE_FIT * math.sqrt(scene.get("scene.scale"))]
         dA = float(np.polyfit(t[fit], area[fit], 1)[0]) if fit.size > 1 else 0.0
         k = int(after[0])
         x, y = ds["x"].values[k], ds["y"].values[k]
@@ -299,6 +302,7 @@ class PocketMonitor:
         self.il = scene.phases.index("liquid")
         self.ipocket = list(setup.phase_names).index("pocket")
         self.dx = scene.data["numerics"]["dx"]
+        self.every = CHECK_EVERY * math.sqrt(scene.get("scene.scale"))   # Froude time
         self.closed_at = None
         self.arrival = None
         self.last = None            # (t, distance of the tip to the wall) at the last check
@@ -306,7 +310,7 @@ class PocketMonitor:
 
     def next_check(self, t):
         done = self.closed_at is not None and self.arrival is not None
-        return math.inf if done else t + CHECK_EVERY
+        return math.inf if done else t + self.every
 
     def check(self, engine, y, t):
         import numpy as np

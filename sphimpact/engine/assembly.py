@@ -321,12 +321,14 @@ class Engine:
         return {}
 
 
-def evaluate_rhs(y, phase, eos, walls, gvec, eta, sw: Switches, shift=2.0, compiled=False):
+def evaluate_rhs(y, phase, eos, walls, gvec, eta, sw: Switches, shift=2.0, compiled=False,
+                 keys=None):
     """dY/dt of the packed state y for any switch set, with a fresh neighbour
     search; returns (dy, n_pairs). By default the stepper's code runs as
     Python around its compiled pieces (``stepper(sw).py_func``), so that every
     effect set can be evaluated without compiling a stepper for it (tests);
-    ``compiled=True`` runs the compiled stepper."""
+    ``compiled=True`` runs the compiled stepper. ``keys``: effect keys' values
+    by dotted path (the others NaN: off)."""
     y = np.ascontiguousarray(y, dtype=float)
     lay = StateLayout.from_rows(y.shape[0])
     d, n = lay.d, y.shape[1]
@@ -334,11 +336,14 @@ def evaluate_rhs(y, phase, eos, walls, gvec, eta, sw: Switches, shift=2.0, compi
     effects = [e.name for e in EFFECTS if getattr(sw, e.name)]
     rows = diagnostic_rows(0, 0, eos.shape[0])
     ws = workspace(d, n, 1, n_record(rows), eos.shape[0], 0, effects, numba.get_num_threads())
+    key_array = np.full(len(KEY_PATHS), np.nan)
+    for path, value in (keys or {}).items():
+        key_array[KEY_PATHS.index(path)] = float(value)
     par = Params(1.0, float(-gvec[-1]) if len(gvec) else 0.0, float(eta), float(shift),
                  np.zeros((1, 1)), np.ones(1), eos, np.ascontiguousarray(walls, dtype=float),
                  np.ascontiguousarray(gvec, dtype=float), np.zeros((0, d)), np.zeros((0, d)),
                  np.full(d, -np.inf), np.full(d, np.inf), numba.get_num_threads(), rows,
-                 dim_tag(d), np.full(len(KEY_PATHS), np.nan), np.full(len(EFFECTS), -1, np.int64),
+                 dim_tag(d), key_array, np.full(len(EFFECTS), -1, np.int64),
                  wall_motion_block(np.ascontiguousarray(walls, dtype=float), np.zeros((0, d)),
                                    None, None))
     kernel = stepper(sw) if compiled else stepper(sw).py_func

@@ -119,6 +119,9 @@ def test_pocket_closes_and_is_marked(coarse):
     assert np.max(np.abs(gas / gas[0] - 1.0)) < 1e-12
     liq = res.phase_mass[1]
     assert np.max(np.abs(liq / liq[0] - 1.0)) < 1e-13
+    # the wall standoff keeps every particle in front of the walls: the
+    # reflection safeguard never acts (docs/METHOD.md §3.2)
+    assert np.sum(res.columns["wall_reflections"][1]) == 0
     # the last snapshot knows the pocket particles
     assert np.sum(res.snapshots["phase"][-1] == k) == a["pocket_particles"]
 
@@ -140,10 +143,9 @@ def test_outputs_are_stored_with_the_gauge_heights(coarse, tmp_path):
 
 def test_first_compression_against_the_pocket_model(coarse, tmp_path):
     """The Bagnold-type model (sphimpact/wave_theory.py) started from the
-    pocket at closure: observed at dx = 0.25 m, first peak +1.2 % (2.30 p0),
-    its time since closure +10 % (92.8 ms against 83.4 ms). Asserted: 5 %
-    and 20 % (a coarse, 4-particle crest; at dx = 0.125 m: +0.5 %, period
-    -5 %, docs/METHOD.md §8.6)."""
+    pocket at closure: observed at dx = 0.25 m, first peak +2.8 % (2.29 p0),
+    its time since closure +11.5 % (93.1 ms against 83.5 ms). Asserted: 5 %
+    and 20 % (a coarse, 4-particle crest; finer runs: docs/METHOD.md §8.6)."""
     from sphimpact.io.store import to_dataset
     sc, res = coarse
     s = sc.case.summary(to_dataset(res), sc)

@@ -255,3 +255,43 @@ def test_free_stream_with_walls_3d():
     walls = box_walls(d, nside * DX)
     dy, _ = call_rhs(y, phase, switches(0, 0, MINMOD, ACOUSTIC, walls=True), walls)
     assert np.abs(dy[d + 2:]).max() <= 1e-12 * K_GAS * DX ** (d - 1)
+
+
+@pytest.mark.parametrize("d", [1, 2])
+def test_wall_standoff_slows_the_approach_and_keeps_conservation(d):
+    """numerics.wall_standoff (physics/walls.py wall_standoff, docs/METHOD.md
+    §3.2) changes only the transport velocity: dx/dt = v0 of the shifted
+    state with its approach to each wall scaled by delta / (f dx_i) within
+    f dx_i (a numpy reference from the run without the standoff), mass per
+    phase still conserved to round-off (the ALE terms follow v0)."""
+    y, phase, lone, length = random_state(d, 3)
+    rng = np.random.default_rng(4)
+    walls = box_walls(d, length, u_wall=rng.uniform(-1, 1, (2 * d, d)))
+    # the first rows at every wall approach it at 2 m/s relative to the wall
+    for pt, nrm, uw in walls:
+        first = nrm @ (y[:d] - pt[:, None]) < DX
+        y[d + 2:, first] = y[d + 1, first] * (uw - 2.0 * nrm)[:, None]
+    sw = Switches(gravity=0, walls=1, interface=1, muscl=1, renormalization=1, shifting=1,
+                  wall_motion=0, same_variant=same_phase_variant(True, VANLEER, ACOUSTIC, False),
+                  riemann=ACOUSTIC)
+    f = 0.9       # (the first rows start 0.3-0.7 dx from the walls: all inside f dx)
+    dy0, _ = evaluate_rhs(y, phase, EOS, walls, np.zeros(d), ETA, sw)
+    dy1, _ = evaluate_rhs(y, phase, EOS, walls, np.zeros(d), ETA, sw,
+                          keys={"numerics.wall_standoff": f})
+    ref = dy0[:d].copy()
+    x, omega = y[:d], y[d]
+    ds = f * omega ** (1.0 / d)
+    for w in range(walls.shape[0]):
+        pt, nrm, uw = walls[w]
+        delta = nrm @ (x - pt[:, None])
+        vn = nrm @ (ref - uw[:, None])
+        bite = (vn < 0) & (delta < ds)
+        scale = np.clip(delta / ds, 0.0, 1.0)
+        ref -= np.where(bite, (1.0 - scale) * vn, 0.0)[None, :] * nrm[:, None]
+    changed = np.any(ref != dy0[:d], axis=0)
+    assert changed.sum() >= (2 if d == 1 else 40)   # the first rows at the walls
+    # a few multiply-adds on O(1) velocities
+    assert np.max(np.abs(dy1[:d] - ref)) < 1e-13
+    for k in (0, 1):
+        assert _mass_error(dy1[d + 1], phase, k) < 1e-13
+    assert dy1[d + 1][lone] == 0.0

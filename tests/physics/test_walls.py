@@ -257,3 +257,42 @@ def test_reflection_puts_particles_back_and_reverses_their_approach():
     assert q[0, 0] == pytest.approx(3.0) and q[1, 0] == 0.2
     assert x[1, 1] == pytest.approx(1.98) and q[1, 1] == pytest.approx(-0.5)
     assert np.array_equal(x[:, 2], x0[:, 2]) and np.array_equal(q[:, 2], q0[:, 2])
+
+
+def test_standoff_slows_the_approach_and_nothing_else():
+    """wall_standoff (docs/METHOD.md §3.2): within f dx of a moving oblique
+    wall the approaching normal part of v0 - u_w is scaled by delta/(f dx);
+    tangential parts, receding particles and particles beyond f dx are
+    untouched; a particle behind the plane gets the wall's normal velocity.
+    Integrating dx/dt = v0 (a fluid velocity toward the wall held fixed), a
+    particle slows as exp(-|u_n| t / (f dx)) and never reaches the plane."""
+    from sphimpact.physics.walls import wall_standoff
+    nrm = np.array([0.6, 0.8])
+    uw = np.array([0.3, -0.2])
+    walls = np.ascontiguousarray([[[0.0, 0.0], nrm, uw]], dtype=float)
+    t = np.array([-0.8, 0.6])                       # tangent
+    dx, f = 0.1, 0.5
+    ds = f * dx
+    deltas = np.array([0.3 * ds, 0.8 * ds, 1.2 * ds, 0.5 * ds, -0.2 * ds])
+    vrel_n = np.array([-2.0, -1.0, -2.0, +1.5, -1.0])
+    x = np.ascontiguousarray((deltas[:, None] * nrm + 0.7 * t).T)
+    v0 = np.ascontiguousarray((uw + vrel_n[:, None] * nrm + 0.9 * t).T)
+    omega = np.full(5, dx ** 2)
+    out = v0.copy()
+    wall_standoff(x, omega, walls, f, out)
+    got_n = nrm @ (out - uw[:, None])
+    want_n = np.array([-2.0 * 0.3, -1.0 * 0.8, -2.0, 1.5, 0.0])
+    assert np.allclose(got_n, want_n, atol=1e-14)
+    assert np.allclose(t @ out, t @ v0, atol=1e-14)
+    # the approach, integrated with small explicit steps: delta(t) = delta0 exp(-U t / ds)
+    U, h = 2.0, 1e-4
+    xp = np.ascontiguousarray((0.9 * ds * nrm)[:, None])
+    walls0 = np.ascontiguousarray([[[0.0, 0.0], nrm, [0.0, 0.0]]], dtype=float)
+    for _ in range(2000):                           # 0.2 s: 8 e-folds
+        vp = np.ascontiguousarray((-U * nrm)[:, None])
+        wall_standoff(xp, np.full(1, dx ** 2), walls0, f, vp)
+        xp += h * vp
+    # explicit Euler of d' = -U d / ds: (1 - U h / ds)^2000, 1 % of the exact exponential
+    assert float(nrm @ xp[:, 0]) == pytest.approx(0.9 * ds * (1 - U * h / ds) ** 2000,
+                                                  rel=1e-9)
+    assert float(nrm @ xp[:, 0]) > 0.0
