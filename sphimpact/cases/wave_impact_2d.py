@@ -78,7 +78,17 @@ class WaveImpact2D(Case):
                                  "must be a whole number >= 1")}
     scaled_keys = {"wave.speed": "velocity", "gauges.bottom": "length", "gauges.top": "length"}
     impact_height = None
-    report_sections = ()
+    report_sections = (
+        ("Pocket and wall pressure at full scale (as paper Fig. 10 for the patch)",
+         "sphimpact.report.wave_impact:section_traces"),
+        ("Froude scaling: model scale against scale 1",
+         "sphimpact.report.wave_impact:section_scaling"),
+        ("Wall pressure maxima along the height", "sphimpact.report.wave_impact:section_wall"),
+        ("Resolution", "sphimpact.report.wave_impact:section_resolution"),
+        ("Pressure and velocity fields (paper Figs 8 and 13)",
+         "sphimpact.report.wave_impact:section_fields"),
+        ("Void diagnostics", "sphimpact.report.gas_pocket:section_void"),
+    )
 
     # ------------------------------------------------------------ scene
     def check(self, data):
@@ -225,7 +235,14 @@ class WaveImpact2D(Case):
             z = np.asarray(ds["gauge_height"].values, dtype=float)
             p0 = float(ds.attrs.get("p0", np.nan))
             out["wall_pressure_max"] = float(np.nanmax(wp))
+            out["wall_pressure_min"] = float(np.nanmin(wp))
             out["wall_impulse"] = wall_impulse(t, z, wp, p0)
+        if "p" in ds and "phase" in ds:
+            # tension: the lowest liquid pressure in the snapshots (absolute; a
+            # liquid without a cavitation model can go below 0, docs/METHOD.md §8.6)
+            names = [str(n) for n in ds["phase_name"].values]
+            liq = np.asarray(ds["phase"].values) == names.index("liquid")
+            out["liquid_p_min"] = float(np.nanmin(np.where(liq, ds["p"].values, np.inf)))
         if "pocket_pressure" in ds:
             cyc = pocket_cycles(np.asarray(ds["time"].values, dtype=float),
                                 np.asarray(ds["pocket_pressure"].values, dtype=float))

@@ -46,19 +46,6 @@ from sphimpact.report.common import (LAW_LABEL, LAW_ORDER, NUMERICS, _axis_name,
 
 __all__ = ["build_report", "check_sweep_dir", "default_out", "cases_table"]
 
-# index.csv columns written by campaign.Run.parameters() and analysis.summary();
-# every other column (except printed_*) is a campaign axis label.
-_INDEX_COLUMNS = {
-    "case", "base_case", "law", "scale", "dx", "rho_gas", "c_gas", "gamma_gas", "p0",
-    "rho_liquid", "c_liquid", "density_ratio", "impact_number", "run_id", "file", "status",
-    "wall_time_s", "compile_time_s", "n_steps", "n_particles", "n_pairs", "effects",
-    "particle_steps_per_s", "peak", "t_peak", "ref_peak", "ref_t_peak", "peak_error",
-    "t_peak_error",
-    # the cases' own metrics (Case.summary)
-    "v_interface_04", "free_fall_04", "free_fall_error_04", "rise_time", "peak_gauge_Pa",
-    "pulse_width", "interface_height_end", "gas_under_liquid_end", "gas_in_liquid_end",
-    "filling_min", "mass_error",
-}
 _REQUIRED_COLUMNS = ("case", "base_case", "law", "run_id", "file", "status")
 
 
@@ -228,9 +215,9 @@ def _label(path: Path, used: set) -> str:
 
 def load_sweep(path: Path, label: str) -> Sweep:
     index = _read_index(path)
-    # campaign axes: axis_<label> columns (older indexes: the bare labels)
-    axes = [c for c in index.columns if c.startswith("axis_")] or [
-        c for c in index.columns if c not in _INDEX_COLUMNS and not c.startswith("printed_")]
+    # campaign axes: the axis_<label> columns (the other columns beyond the
+    # standard ones are the case's summary metrics)
+    axes = [c for c in index.columns if c.startswith("axis_")]
     sw = Sweep(path, label, index, axes)
     for row in index.to_dict("records"):
         status = str(row.get("status"))

@@ -646,8 +646,8 @@ def section_fields(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
     """Paper Figs 8 and 13 (report/fields.py): gauge pressure and velocity
     magnitude of the scale-1 runs at FIELD_TIMES, interface drawn; and an
     animation of ANIMATION_WINDOW."""
-    from sphimpact.report.fields import (animation, field_figure, mirrored_snapshot, nearest,
-                                         snapshot_times)
+    from sphimpact.report.fields import (animation, field_figure, frames_in, mirrored_snapshot,
+                                         nearest, snapshot_times)
     sel = _scale_one(sweep, runs)
     if not sel:
         return None
@@ -682,10 +682,7 @@ def section_fields(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
             f"{_esc(title)}: gauge pressure and velocity magnitude at t = {when} s, "
             "liquid and gas on separate colour scales, interface in black.",
             f"{title} pressure and velocity fields"))
-        lo, hi = ANIMATION_WINDOW
-        window = [k for k in range(st.size) if lo - 1e-9 <= st[k] <= hi + 1e-9]
-        if len(window) > ANIMATION_FRAMES:
-            window = window[::math.ceil(len(window) / ANIMATION_FRAMES)]
+        window = frames_in(st, ANIMATION_WINDOW, ANIMATION_FRAMES)
         if len(window) >= 2:
             out.append(animation(figs, f"patch_animation_{_slug(r.name)}", path, window, r.p0,
                                  box, r.dx, sym, f"{title}: impact"))

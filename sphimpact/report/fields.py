@@ -201,6 +201,17 @@ def animation(figs, name: str, path, ks: list[int], p0: float, box, dx: float, m
             "liquid and gas apart).</figcaption></figure>")
 
 
+def frames_in(times: np.ndarray, window, max_frames: int) -> list[int]:
+    """Indices of the snapshots inside window = (t0, t1), thinned evenly to
+    at most max_frames."""
+    import math
+    lo, hi = window
+    ks = [k for k in range(times.size) if lo - 1e-9 <= times[k] <= hi + 1e-9]
+    if len(ks) > max_frames:
+        ks = ks[::math.ceil(len(ks) / max_frames)]
+    return ks
+
+
 def nearest(times: np.ndarray, wanted) -> list[int]:
     """Indices of the snapshots nearest to each wanted time (duplicates removed, in order)."""
     out = []
@@ -216,5 +227,5 @@ def mirrored_snapshot(path, k: int, mirror_x: bool) -> dict:
     return _mirrored(load_snapshot(path, k), mirror_x)
 
 
-__all__ = ["field_figure", "animation", "nearest", "mirrored_snapshot", "snapshot_times",
-           "load_snapshot", "scales", "draw", "interface_line"]
+__all__ = ["field_figure", "animation", "frames_in", "nearest", "mirrored_snapshot",
+           "snapshot_times", "load_snapshot", "scales", "draw", "interface_line"]

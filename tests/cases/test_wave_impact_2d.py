@@ -174,3 +174,26 @@ def test_relabelling_rebuilds_the_neighbour_list():
     eng.advance(y, 1.0, 1e-12, buf, budget=1)
     assert eng.step == 4 and eng.n_builds == builds + 1
     assert np.sum(eng.phase == 2) == 5
+
+
+def test_complete_froude_scaling_is_the_full_scale_run(coarse):
+    """CFS at 1:40 (sound speeds and p0 scaled too: the same run in other
+    units, docs/METHOD.md §4): Froude-scaled back, the pocket and wall
+    pressures equal scale 1's (observed 4e-13 and 2e-11 of their ranges:
+    the same steps, pairs and relabelling instants, the pocket monitor
+    checking in Froude time). Asserted: the issue's 1e-6."""
+    from sphimpact.workflow.campaign import froude_scaled
+    sc, a = coarse
+    lam = 40.0
+    b = simulate(froude_scaled(sc, lam, "cfs", "cfs"))
+    assert b.time.shape == a.time.shape
+    assert np.max(np.abs(b.time * np.sqrt(lam) - a.time)) < 1e-12 * a.time[-1]
+    assert b.extra_attrs["pocket_particles"] == a.extra_attrs["pocket_particles"]
+    assert b.extra_attrs["pocket_closure_time"] * np.sqrt(lam) == pytest.approx(
+        a.extra_attrs["pocket_closure_time"], rel=1e-12)
+    wa, wb = a.probe_pressure - a.p0, (b.probe_pressure - b.p0) * lam
+    assert np.max(np.abs(wa - wb)) < 1e-6 * np.max(np.abs(wa))
+    k = a.phase_names.index("pocket")
+    pa, pb = a.phase_pressure[k] - a.p0, (b.phase_pressure[k] - b.p0) * lam
+    assert np.array_equal(np.isnan(pa), np.isnan(pb))
+    assert np.nanmax(np.abs(pa - pb)) < 1e-6 * np.nanmax(np.abs(pa))

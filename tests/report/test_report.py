@@ -359,3 +359,63 @@ def test_falling_patch_tables_physics(patch_report):
         assert grp["peak_vs_finest"].iloc[-1] == 0.0
     np.testing.assert_allclose(conv.set_index("case").loc[pr.index, "peak_fs_Pa"],
                                pr["peak_fs_Pa"], rtol=1e-5)
+
+
+# The breaking-wave impact (docs/METHOD.md §8.6), coarse: dx = 0.25 m with the
+# crest 1 m from the wall (face_gap 2.5 m), 0.3 s full scale (closure at ~0.11 s,
+# the first pocket maximum at ~0.2 s): air, heavy gas and air at 1:40 under
+# complete Froude scaling (~30 s each on one core).
+WAVE = {
+    "campaign": {"name": "wave", "base": "wave_impact_2d"},
+    "defaults": {"numerics.dx": 0.25, "geometry.face_gap": 2.5, "numerics.t_end": 0.3,
+                 "output.snapshot_every": 0.05},
+    "case": [{"name": "air", "set": {"phases.gas.rho0": 1.2}},
+             {"name": "heavy", "set": {"phases.gas.rho0": 4.0}}],
+    "scaling": {"ratio": 40, "laws": ["cfs"], "cases": ["air"], "names": {"cfs": "CFS_{name}"}},
+}
+WAVE_SECTIONS = [title for title, _ in get_case("wave_impact_2d").report_sections
+                 if title != "Resolution"]      # (one dx here)
+
+
+@pytest.fixture(scope="module")
+def wave_report(tmp_path_factory):
+    import numba
+    root = tmp_path_factory.mktemp("wave")
+    sw = root / "wave"
+    threads = numba.get_num_threads()
+    numba.set_num_threads(1)
+    try:
+        sweep(expand(WAVE), sw, progress=False)
+    finally:
+        numba.set_num_threads(threads)
+    out = root / "reports" / "wave"
+    run_report(sw, "--out", out)
+    return sw, out
+
+
+def test_wave_impact_sections_and_scaling(wave_report):
+    sw, out = wave_report
+    page = (out / "index.html").read_text(encoding="utf-8")
+    for title in WAVE_SECTIONS:
+        assert title in page, title
+    files = [r for r in page_refs(out).refs if not r.startswith("#")]
+    for ref in files:
+        assert (out / urlparse(ref).path).is_file(), f"index.html references missing {ref}"
+    t = out / "wave"
+    summ = pd.read_csv(t / "wave_summary.csv").set_index("case")
+    assert set(summ.index) == {"air", "heavy", "CFS_air"}
+    assert np.isfinite(summ["closure_fs_s"]).all()
+    assert (summ["pocket_peak_fs_Pa"] > 0).all() and (summ["impulse_fs_Ns_m"] > 0).all()
+    # CFS is scale 1 in other units: the same traces and figures at full scale
+    sc = pd.read_csv(t / "wave_scaling.csv").set_index("case")
+    row = sc.loc["CFS_air"]
+    assert row["pocket_trace_diff"] < 1e-6 and row["wall_trace_diff"] < 1e-6
+    for k in ("peak_ratio", "impulse_ratio", "wall_peak_ratio", "model_peak_ratio"):
+        assert row[k] == pytest.approx(1.0, rel=1e-6), k
+    for k in ("closure_fs_s", "pocket_peak_fs_Pa", "impulse_fs_Ns_m"):
+        assert summ.loc["CFS_air", k] == pytest.approx(summ.loc["air", k], rel=1e-6), k
+    wall = pd.read_csv(t / "wave_wall_maxima.csv")
+    assert wall.groupby("case").size().to_dict() == {"air": 25, "heavy": 25, "CFS_air": 25}
+    np.testing.assert_allclose(wall[wall.case == "CFS_air"]["p_max_fs_Pa"].values,
+                               wall[wall.case == "air"]["p_max_fs_Pa"].values, rtol=1e-6)
+    assert "wave/wave_fields_air.png" in files and "wave/wave_fields_heavy.png" in files
