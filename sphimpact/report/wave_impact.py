@@ -35,7 +35,7 @@ from sphimpact.report.common import (LAW_LABEL, _convergence_groups, _esc, _Figu
 FIELD_TIMES = (0.04, 0.14, 0.34, 0.56)
 #: Full-scale window of the animation, s, and its largest frame count.
 ANIMATION_WINDOW = (0.0, 0.6)
-ANIMATION_FRAMES = 31
+ANIMATION_FRAMES = 16
 #: Relative change between the two finest dx below which a quantity is converged.
 CONVERGED = 0.05
 
