@@ -66,6 +66,11 @@ CLOSURE_FIT = 2.0e-3
 LINK = 1.5
 
 
+def _model_seconds(scene, t_fs: float) -> float:
+    """A full-scale duration in the scene's own (Froude-scaled) time."""
+    return t_fs * math.sqrt(scene.get("scene.scale"))
+
+
 class WaveImpact2D(Case):
     kind = "wave_impact_2d"
     dim = 2
@@ -218,11 +223,13 @@ class WaveImpact2D(Case):
                                   "(NaN before closure)", area),
         }
 
-    def summary(self, ds, scene):
+    def summary(self, ds, scene, model=None):
         """Closure, the pocket's first compression and oscillation, the wall
-        impulse and peak, the void diagnostics' extremes."""
+        impulse and peak, the void diagnostics' extremes. ``model``: the
+        run's reference_model if the caller has it already (else computed)."""
         import numpy as np
         from sphimpact.wave_theory import pocket_cycles, wall_impulse
+        t = np.asarray(ds["time"].values, dtype=float)
         out = {"filling_min": float(np.nanmin(ds["filling_min"].values)),
                "void_particles_max": float(np.nanmax(ds["void_particles"].values)),
                "void_fraction_max": float(np.nanmax(np.abs(ds["void_fraction"].values)))}
@@ -230,7 +237,6 @@ class WaveImpact2D(Case):
             if key in ds.attrs:
                 out[key] = float(ds.attrs[key])
         if "wall_pressure" in ds:
-            t = np.asarray(ds["time"].values, dtype=float)
             wp = np.asarray(ds["wall_pressure"].values, dtype=float)
             z = np.asarray(ds["gauge_height"].values, dtype=float)
             p0 = float(ds.attrs.get("p0", np.nan))
@@ -244,13 +250,11 @@ class WaveImpact2D(Case):
             liq = np.asarray(ds["phase"].values) == names.index("liquid")
             out["liquid_p_min"] = float(np.nanmin(np.where(liq, ds["p"].values, np.inf)))
         if "pocket_pressure" in ds:
-            cyc = pocket_cycles(np.asarray(ds["time"].values, dtype=float),
-                                np.asarray(ds["pocket_pressure"].values, dtype=float))
+            cyc = pocket_cycles(t, np.asarray(ds["pocket_pressure"].values, dtype=float))
             out.update(cyc)
-            ref = self.reference_model(scene, ds)
+            ref = model if model is not None else self.reference_model(scene, ds)
             if ref is not None:
                 from sphimpact.wave_theory import solve_pocket
-                t = np.asarray(ds["time"].values, dtype=float)
                 sol = solve_pocket(ref, max(float(t[-1]) - cyc["pocket_closed_at"], 1e-6))
                 out.update(ref_effective_mass=ref.M, ref_p_max=sol.p_max,
                            ref_t_max=cyc["pocket_closed_at"] + sol.t_max, ref_period=sol.period)
@@ -283,7 +287,7 @@ class WaveImpact2D(Case):
         after = np.flatnonzero(st >= t[i0])
         if after.size == 0:
             return None
-        fit = ok[t[ok] <= t[i0] + CLOSURE_FIT * math.sqrt(scene.get("scene.scale"))]
+        fit = ok[t[ok] <= t[i0] + _model_seconds(scene, CLOSURE_FIT)]
         dA = float(np.polyfit(t[fit], area[fit], 1)[0]) if fit.size > 1 else 0.0
         k = int(after[0])
         x, y = ds["x"].values[k], ds["y"].values[k]
@@ -319,7 +323,7 @@ class PocketMonitor:
         self.il = scene.phases.index("liquid")
         self.ipocket = list(setup.phase_names).index("pocket")
         self.dx = scene.data["numerics"]["dx"]
-        self.every = CHECK_EVERY * math.sqrt(scene.get("scene.scale"))   # Froude time
+        self.every = _model_seconds(scene, CHECK_EVERY)
         self.closed_at = None
         self.arrival = None
         self.last = None            # (t, distance of the tip to the wall) at the last check

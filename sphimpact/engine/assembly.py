@@ -31,7 +31,8 @@ from sphimpact.engine.stepper import (MODE_ADVANCE, MODE_DT, MODE_RHS, WL, WM, P
                                       Switches, stepper)
 from sphimpact.errors import InputError
 from sphimpact.jit import dim_tag
-from sphimpact.physics.effects import EFFECTS, KEY_PATHS, effect, key_value, key_values
+from sphimpact.physics.effects import (EFFECTS, KEY_PATHS, effect, key_index, key_value,
+                                      key_values)
 from sphimpact.physics.fluxes import RIEMANN_SOLVERS, same_phase_variant
 from sphimpact.physics.muscl import LIMITERS
 from sphimpact.physics.wall_motion import (domain_measure, engine_motion, probes_at,
@@ -338,7 +339,7 @@ def evaluate_rhs(y, phase, eos, walls, gvec, eta, sw: Switches, shift=2.0, compi
     ws = workspace(d, n, 1, n_record(rows), eos.shape[0], 0, effects, numba.get_num_threads())
     key_array = np.full(len(KEY_PATHS), np.nan)
     for path, value in (keys or {}).items():
-        key_array[KEY_PATHS.index(path)] = float(value)
+        key_array[key_index(path)] = float(value)
     par = Params(1.0, float(-gvec[-1]) if len(gvec) else 0.0, float(eta), float(shift),
                  np.zeros((1, 1)), np.ones(1), eos, np.ascontiguousarray(walls, dtype=float),
                  np.ascontiguousarray(gvec, dtype=float), np.zeros((0, d)), np.zeros((0, d)),

@@ -98,7 +98,8 @@ def displacement(knots, tau):
 
 def scene_knots(scene):
     """The knots (t, s, v, period) of a scene's wall motion."""
-    return motion_knots(dict(scene.data.get("wall_motion", {})), float(scene.data["numerics"]["t_end"]))
+    return motion_knots(dict(scene.data.get("wall_motion", {})),
+                        float(scene.data["numerics"]["t_end"]))
 
 
 def engine_motion(scene, setup, active, walls, probes, lo, hi):

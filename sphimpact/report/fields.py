@@ -18,6 +18,8 @@ note on the page.
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 #: Colour maps: gauge pressure (diverging, one per phase), speed (one per phase).
@@ -204,7 +206,6 @@ def animation(figs, name: str, path, ks: list[int], p0: float, box, dx: float, m
 def frames_in(times: np.ndarray, window, max_frames: int) -> list[int]:
     """Indices of the snapshots inside window = (t0, t1), thinned evenly to
     at most max_frames."""
-    import math
     lo, hi = window
     ks = [k for k in range(times.size) if lo - 1e-9 <= times[k] <= hi + 1e-9]
     if len(ks) > max_frames:

@@ -5,7 +5,8 @@
   (``GasPocket2D.reference_model``), with the first maximum of the radius,
   the pocket pressure there and the period (``GasPocket2D.summary``);
 * void diagnostics: void-flagged particles, the global volume balance and
-  the minimum filling ratio against time.
+  the minimum filling ratio against time (any kind's runs: the wave impact
+  uses it too).
 """
 from __future__ import annotations
 
@@ -32,6 +33,24 @@ def _series(sweep: Sweep, run) -> dict:
     finally:
         ds.close()
     run.cache["pocket"] = d
+    return d
+
+
+def _void_series(sweep: Sweep, run) -> dict:
+    """The run's void diagnostics against time (cached on the run; any kind)."""
+    if "void" in run.cache:
+        return run.cache["void"]
+    if "pocket" in run.cache:
+        d = run.cache["pocket"]
+    else:
+        from sphimpact.io.store import read_run
+        ds = read_run(sweep.path / str(run.row["file"]), load=False)
+        try:
+            d = {v: np.asarray(ds[v].values, dtype=float)
+                 for v in ("time", "void_particles", "void_fraction", "filling_min") if v in ds}
+        finally:
+            ds.close()
+    run.cache["void"] = d
     return d
 
 
@@ -81,14 +100,14 @@ def section_pocket(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
 
 
 def section_void(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
-    runs = [r for r in runs if "void_particles" in _series(sweep, r)]
+    runs = [r for r in runs if "void_particles" in _void_series(sweep, r)]
     if not runs:
         return None
     fig = figs.figure(8.0, 6.0)
     axs = fig.subplots(3, 1, sharex=True)
     rows = []
     for k, r in enumerate(runs):
-        d = _series(sweep, r)
+        d = _void_series(sweep, r)
         for ax, v in zip(axs, ("void_particles", "void_fraction", "filling_min")):
             ax.plot(d["time"], d[v], color=f"C{k % 10}", lw=1.2, label=r.name if v ==
                     "void_particles" else None)

@@ -26,7 +26,7 @@ import numpy as np
 import pandas as pd
 
 from sphimpact.report.builder import Sweep
-from sphimpact.report.common import (LAW_LABEL, _convergence_groups, _esc, _Figures, _fmt,
+from sphimpact.report.common import (LAW_LABEL, LAW_ORDER, _convergence_groups, _esc, _Figures, _fmt,
                                      _html_table, _pct, _slug, _variant_key, _variant_title)
 
 #: Full-scale instants of the field pictures, s: just before closure, the
@@ -46,20 +46,21 @@ def _series(sweep: Sweep, run) -> dict:
     if "wave" in run.cache:
         return run.cache["wave"]
     from sphimpact.io.store import read_run
+    from sphimpact.theory import to_full_scale_pressure, to_full_scale_time
     from sphimpact.wave_theory import solve_pocket
     ds = read_run(sweep.path / str(run.row["file"]), load=False)
     try:
         lam = run.ratio
-        rho = float(run.scene.data["phases"]["liquid"]["rho0"])
-        fs_p = lam * rho / rho             # same liquid at both scales (Froude: densities kept)
-        fs_t = math.sqrt(lam)
+        rho = float(run.scene.data["phases"]["liquid"]["rho0"])   # the same at both scales
+        fs_p = float(to_full_scale_pressure(1.0, lam, rho, rho))
+        fs_t = float(to_full_scale_time(1.0, lam))
         t = np.asarray(ds["time"].values, dtype=float)
         d = {"t": t * fs_t, "lam": lam, "fs_p": fs_p, "fs_t": fs_t,
              "pocket": (np.asarray(ds["pocket_pressure"].values, dtype=float) - run.p0) * fs_p,
              "wall": (np.asarray(ds["wall_pressure"].values, dtype=float) - run.p0) * fs_p,
              "z": np.asarray(ds["gauge_height"].values, dtype=float) * lam}
-        s = run.scene.case.summary(ds, run.scene)
         ref = run.scene.case.reference_model(run.scene, ds)
+        s = run.scene.case.summary(ds, run.scene, model=ref)
     finally:
         ds.close()
     d["summary"] = s
@@ -102,11 +103,10 @@ def _fs(run, d: dict) -> dict:
 
 def _groups(sweep: Sweep, runs: list) -> list:
     """Runs by variant (base case and axis values), each scale 1, PFS, CFS."""
-    order = {"none": 0, "pfs": 1, "cfs": 2}
     groups = {}
     for r in runs:
         groups.setdefault(_variant_key(sweep, r), []).append(r)
-    return [sorted(g, key=lambda r: order.get(r.law, 3)) for g in groups.values()]
+    return [sorted(g, key=lambda r: LAW_ORDER.get(r.law, 9)) for g in groups.values()]
 
 
 _STYLE = {"none": ("-", 1.8), "pfs": ("--", 1.3), "cfs": (":", 2.2)}
@@ -190,9 +190,8 @@ def section_scaling(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
             d = _series(sweep, r)
             f = _fs(r, d)
             row = {"case": r.name, "law": r.law, "ratio": r.ratio, "scale1": b.name}
-            n = min(d["t"].size, db["t"].size)
-            same = n == d["t"].size == db["t"].size and np.allclose(d["t"], db["t"], rtol=1e-9,
-                                                                     atol=0.0)
+            same = d["t"].shape == db["t"].shape and np.allclose(d["t"], db["t"], rtol=1e-9,
+                                                                  atol=0.0)
             if same:        # the same steps: compare the traces sample by sample
                 pw = np.nanmax(np.abs(db["wall"]))
                 row["wall_trace_diff"] = float(np.nanmax(np.abs(d["wall"] - db["wall"])) / pw)

@@ -277,23 +277,29 @@ PATCH_SECTIONS = ("Bottom pressure at full scale (paper Figs 8-9)",
                   "Convergence of the bottom-centre peak")
 
 
-@pytest.fixture(scope="module")
-def patch_report(tmp_path_factory):
-    """The 2D sweep (see PATCH for its runtime) and its report."""
+def sweep_and_report(doc, tmp_path_factory):
+    """A 2D sweep of the campaign ``doc`` and its report: (sweep dir, report dir)."""
     import numba
-    root = tmp_path_factory.mktemp("patch")
-    sw = root / "patch"
+    name = doc["campaign"]["name"]
+    root = tmp_path_factory.mktemp(name)
+    sw = root / name
     # one thread: at dx = 0.25 m the pair loops are threaded (> threads.MIN_PAIRS
     # pairs), and on a busy machine two threads were ~20x slower than one
     threads = numba.get_num_threads()
     numba.set_num_threads(1)
     try:
-        sweep(expand(PATCH), sw, progress=False)
+        sweep(expand(doc), sw, progress=False)
     finally:
         numba.set_num_threads(threads)
-    out = root / "reports" / "patch"
+    out = root / "reports" / name
     run_report(sw, "--out", out)
     return sw, out
+
+
+@pytest.fixture(scope="module")
+def patch_report(tmp_path_factory):
+    """The 2D sweep (see PATCH for its runtime) and its report."""
+    return sweep_and_report(PATCH, tmp_path_factory)
 
 
 def test_falling_patch_sections_files_and_rebuild(patch_report):
@@ -379,18 +385,7 @@ WAVE_SECTIONS = [title for title, _ in get_case("wave_impact_2d").report_section
 
 @pytest.fixture(scope="module")
 def wave_report(tmp_path_factory):
-    import numba
-    root = tmp_path_factory.mktemp("wave")
-    sw = root / "wave"
-    threads = numba.get_num_threads()
-    numba.set_num_threads(1)
-    try:
-        sweep(expand(WAVE), sw, progress=False)
-    finally:
-        numba.set_num_threads(threads)
-    out = root / "reports" / "wave"
-    run_report(sw, "--out", out)
-    return sw, out
+    return sweep_and_report(WAVE, tmp_path_factory)
 
 
 def test_wave_impact_sections_and_scaling(wave_report):
