@@ -518,8 +518,11 @@ def sweep(campaign: str, out: str | None, dry_run: bool, force: bool, quiet: boo
 @click.option("--out", "out", metavar="DIR", default=None,
               help="Report directory (default: reports/<name of the first DIR>); "
                    "built aside and renamed over an older report at the end.")
+@click.option("--screenshot", "shot", metavar="PNG", default=None,
+              help="Also draw the page in a headless browser (Chromium) into this PNG "
+                   "(the top 1280 x 4000 pixels), to check the page as a reader sees it.")
 @click.option("--quiet", "-q", is_flag=True, help="No summary line.")
-def report(dirs: tuple[str, ...], out: str | None, quiet: bool) -> None:
+def report(dirs: tuple[str, ...], out: str | None, shot: str | None, quiet: bool) -> None:
     """Build an HTML report (figures + CSV tables) from sweep directories.
 
     Each DIR is a directory written by `sphimpact sweep` (runs/*.nc and
@@ -527,11 +530,21 @@ def report(dirs: tuple[str, ...], out: str | None, quiet: bool) -> None:
     tables (no netCDF copied; open index.html in a browser).
     """
     from sphimpact.report.builder import build_report
+    from sphimpact.report.screenshot import find_browser, screenshot
 
+    if shot is not None:
+        if not shot.lower().endswith(".png"):
+            raise InputError("--screenshot", f"must name a .png file (got {shot!r})")
+        if find_browser() is None:
+            raise InputError("--screenshot", "no headless browser found: install Chromium "
+                                             "(Debian: apt install chromium) or set "
+                                             "SPHIMPACT_BROWSER, or drop --screenshot")
     page = build_report(list(dirs), out)
+    if shot is not None:
+        screenshot(page, shot)
     if not quiet:
         n = sum(1 for f in page.parent.rglob("*") if f.is_file())
-        click.echo(f"wrote {page} ({n} files)")
+        click.echo(f"wrote {page} ({n} files)" + (f" and {shot}" if shot else ""))
 
 
 # --------------------------------------------------------------------------

@@ -152,3 +152,17 @@ class Case:
 
     def __repr__(self):
         return f"<case {self.kind} ({self.dim}D)>"
+
+
+def void_summary(ds) -> dict:
+    """The void diagnostics' extremes of a run (docs/METHOD.md §3.4): the
+    smallest filling ratio, the same away from walls and the interface (runs
+    that record it), the most void-flagged particles, the largest |void
+    fraction|."""
+    import numpy as np
+    out = {"filling_min": float(np.nanmin(ds["filling_min"].values)),
+           "void_particles_max": float(np.nanmax(ds["void_particles"].values)),
+           "void_fraction_max": float(np.nanmax(np.abs(ds["void_fraction"].values)))}
+    if "filling_min_bulk" in ds and np.isfinite(ds["filling_min_bulk"].values).any():
+        out["filling_min_bulk"] = float(np.nanmin(ds["filling_min_bulk"].values))
+    return out

@@ -167,6 +167,8 @@ class FallingPatch2D(Case):
                                                          self.solid_walls(scene))))
         if "filling_min" in ds:
             row["filling_min"] = float(np.nanmin(ds["filling_min"].values))
+        if "filling_min_bulk" in ds:     # away from walls and the interface (METHOD §3.4)
+            row["filling_min_bulk"] = float(np.nanmin(ds["filling_min_bulk"].values))
         m = ds["phase_mass"].values
         row["mass_error"] = float(np.max(np.abs(m / m[:, :1] - 1.0)))
         return row

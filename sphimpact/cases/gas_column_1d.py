@@ -42,6 +42,7 @@ class GasColumn1D(Case):
         from sphimpact.cases.setup import (Probe, Setup, builder_inputs, densities,
                                            hydrostatic_pressure, pack_state)
         from sphimpact.errors import InputError
+        from sphimpact.physics.eos import PREF
         g, dx, grav, phases, table = builder_inputs(scene)
         ig, il = scene.phases.index("gas"), scene.phases.index("liquid")
         xs, ph = [], []
@@ -57,7 +58,7 @@ class GasColumn1D(Case):
         x = np.concatenate(xs)[None, :]
         phase = np.concatenate(ph).astype(np.int64)
         top = z0
-        p0 = table[ig, 3]  # gas p0 = K
+        p0 = table[ig, PREF]  # gas p0 = K
         if scene.data["scene"]["init"] == "hydrostatic" and grav > 0:
             p = hydrostatic_pressure(x[0], phase, table, grav, top, p0)
         else:

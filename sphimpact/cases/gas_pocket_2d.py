@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 
-from sphimpact.cases.base import Case
+from sphimpact.cases.base import Case, void_summary
 from sphimpact.config.specs import LENGTH, Choice, err, positive
 
 GEOMETRY = ("pocket_radius", "liquid_radius", "tank_size")
@@ -153,9 +153,7 @@ class GasPocket2D(Case):
         t = np.asarray(ds["time"].values, dtype=float)
         R = np.asarray(ds["pocket_radius"].values, dtype=float)
         pp = np.asarray(ds["pocket_pressure"].values, dtype=float)
-        out = {"filling_min": float(np.nanmin(ds["filling_min"].values)),
-               "void_particles_max": float(np.nanmax(ds["void_particles"].values)),
-               "void_fraction_max": float(np.nanmax(np.abs(ds["void_fraction"].values)))}
+        out = void_summary(ds)
         pk = self.reference_model(scene, ds)
         ref = solve(pk, max(float(t[-1]), 1e-12))
         k_max = _first_extremum(R, +1)
@@ -169,7 +167,64 @@ class GasPocket2D(Case):
             if k_min is not None:
                 out.update(period=float(t[k_max + k_min]), ref_period=ref.period,
                            period_error=float(t[k_max + k_min]) / ref.period - 1.0)
+        out.update(_cycles(t, R, pp, ref))
         return out
+
+
+#: Cycles of the pocket the summary compares one by one with the lossless model
+#: (issue 14's acceptance is over three full oscillations).
+N_CYCLES = 3
+
+
+def _cycles(t, R, pp, ref) -> dict:
+    """Cycle by cycle (up to N_CYCLES), from the radius' minima (the first at
+    t = 0: the pocket starts compressed): the cycle's largest radius, the
+    pocket pressure there (the cycle's expansion minimum) and the cycle's
+    duration, each against the model's (which repeats them every cycle); and
+    the worst error over the complete cycles. The model is lossless, so the
+    errors grow cycle by cycle with the scheme's damping."""
+    import numpy as np
+    mins = [0] + _extrema(R, -1)
+    out = {}
+    worst = {"R_max": 0.0, "p_pocket_min": 0.0, "period": 0.0}
+    n = 0
+    for c in range(min(N_CYCLES, len(mins) - 1)):
+        a, b = mins[c], mins[c + 1]
+        k = a + int(np.argmax(R[a:b + 1]))
+        err = {"R_max": R[k] / ref.R_max - 1.0, "p_pocket_min": pp[k] / ref.p_min - 1.0,
+               "period": (t[b] - t[a]) / ref.period - 1.0}
+        for key, e in err.items():
+            out[f"cycle{c + 1}_{key}_error"] = float(e)
+            if abs(e) > abs(worst[key]):
+                worst[key] = float(e)
+        n += 1
+    out["cycles"] = n
+    if n:
+        out.update({f"{key}_error_worst": v for key, v in worst.items()})
+    return out
+
+
+def _extrema(v, sign):
+    """Indices of the local maxima (sign +1) or minima (-1) of v after its
+    start, with the hysteresis of _first_extremum (wiggles below 1e-3 of the
+    range are not extrema)."""
+    import numpy as np
+    v = sign * np.asarray(v, dtype=float)
+    tol = 1e-3 * (np.nanmax(v) - np.nanmin(v) or 1.0) if v.size else 0.0
+    out = []
+    best = 0
+    rising = False      # past a dip of the opposite kind since the last extremum
+    for k in range(1, v.size):
+        if v[k] > v[best]:
+            best = k
+            rising = True
+        elif rising and v[best] - v[k] > tol:
+            out.append(best)
+            best = k
+            rising = False
+        elif not rising and v[k] < v[best]:
+            best = k
+    return out
 
 
 def _pocket(data):

@@ -9,7 +9,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from sphimpact.engine.state import StateLayout
-from sphimpact.physics.eos import eos_density, phase_table
+from sphimpact.physics.eos import C0, GAMMA, PREF, RHO0, eos_density, phase_table
+from sphimpact.config.specs import rest_pressures
 
 __all__ = ["Probe", "Setup", "resolved_phases", "builder_inputs", "pack_state", "densities",
            "lattice", "hydrostatic_pressure", "phase_table"]
@@ -54,25 +55,11 @@ class Setup:
 
 
 def resolved_phases(scene) -> list[dict]:
-    """Phase dicts in phase-id order with p_ref filled: K for a perfect gas;
-    for a Tait liquid the given p_ref, else the p0 of the first gas phase."""
+    """Phase dicts in phase-id order with p_ref filled (config/specs.rest_pressures)."""
     data = scene.data["phases"]
     names = list(scene.phases)
-    gas_p0 = None
-    for name in names:
-        ph = data[name]
-        if ph["eos"] == "perfect_gas":
-            gas_p0 = ph["rho0"] * ph["c0"] ** 2 / ph["gamma"]
-            break
-    out = []
-    for name in names:
-        ph = dict(data[name])
-        if ph["eos"] == "perfect_gas":
-            ph["p_ref"] = ph["rho0"] * ph["c0"] ** 2 / ph["gamma"]
-        elif ph.get("p_ref") is None:
-            ph["p_ref"] = gas_p0 if gas_p0 is not None else 101325.0
-        out.append(ph)
-    return out
+    pref = rest_pressures(data, names)
+    return [dict(data[name], p_ref=pref[name]) for name in names]
 
 
 def builder_inputs(scene):
@@ -100,7 +87,7 @@ def densities(table, phase, p):
     rho = np.empty(len(phase))
     for k in range(table.shape[0]):
         sel = np.flatnonzero(phase == k)
-        rho0, c0, gam, pref, _ = table[k]
+        rho0, c0, gam, pref = (table[k, col] for col in (RHO0, C0, GAMMA, PREF))
         for i in sel:
             rho[i] = eos_density(p[i], rho0, c0, gam, pref)
     return rho
@@ -133,7 +120,7 @@ def hydrostatic_pressure(z, phase, table, grav, top, p_top):
             end += 1
         # layer boundary: halfway to the next particle of another phase (or the floor)
         z_end = 0.5 * (zs[end - 1] + zs[end]) if end < n else 0.0
-        rho0, c0, gam, pref, _ = table[k]
+        rho0, c0, gam, pref = (table[k, col] for col in (RHO0, C0, GAMMA, PREF))
         sol = solve_ivp(lambda _z, pp: [-eos_density(pp[0], rho0, c0, gam, pref) * grav],
                         (z_cur, z_end), [p_cur], t_eval=None, dense_output=True,
                         rtol=1e-12, atol=1e-9)

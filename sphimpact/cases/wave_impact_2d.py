@@ -46,7 +46,7 @@ from __future__ import annotations
 
 import math
 
-from sphimpact.cases.base import Case
+from sphimpact.cases.base import Case, void_summary
 from sphimpact.config.specs import LENGTH, Num, err, positive
 
 GEOMETRY = ("length", "height", "trough_depth", "crest_top", "body_length", "face_gap",
@@ -230,9 +230,7 @@ class WaveImpact2D(Case):
         import numpy as np
         from sphimpact.wave_theory import pocket_cycles, wall_impulse
         t = np.asarray(ds["time"].values, dtype=float)
-        out = {"filling_min": float(np.nanmin(ds["filling_min"].values)),
-               "void_particles_max": float(np.nanmax(ds["void_particles"].values)),
-               "void_fraction_max": float(np.nanmax(np.abs(ds["void_fraction"].values)))}
+        out = void_summary(ds)
         for key in ("crest_arrival_time", "pocket_closure_time"):
             if key in ds.attrs:
                 out[key] = float(ds.attrs[key])

@@ -69,7 +69,7 @@ def integrators() -> dict:
 
 
 #: Keys of a ``[phases.<name>]`` table, in canonical order, and which are required.
-_PHASE_KEYS = ("eos", "rho0", "c0", "gamma", "p_ref")
+_PHASE_KEYS = ("eos", "rho0", "c0", "gamma", "p_ref", "p_cavitation")
 _PHASE_REQUIRED = ("rho0", "c0", "gamma")
 
 _PHASE_NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
@@ -100,6 +100,11 @@ _PHASE_SPECS: dict[str, Spec] = {
     "c0": positive("reference sound speed", "m/s"),
     "gamma": Num("", lambda v: v > 1, "must be > 1 (polytropic exponent)"),
     "p_ref": positive("reference pressure", "Pa"),
+    # the cavitation effect (physics/eos.py, docs/METHOD.md §3.6); below the rest
+    # pressure (checked with the resolved p_ref, cases/setup.resolved_phases)
+    "p_cavitation": Num("Pa", lambda v: v >= 0,
+                        "must be an absolute pressure >= 0 Pa (e.g. 2339 Pa, water's vapour "
+                        "pressure at 20 C)"),
 }
 
 _PHASE_MISSING_HINT = {
@@ -625,6 +630,10 @@ def _validate_phases(kind: str, phases: Any) -> dict:
                 res[k] = default_eos(name)
             elif k in _PHASE_REQUIRED:
                 raise err(f"{field}.{k}", f"missing; give {_PHASE_MISSING_HINT[k]} in [{field}]")
+        if "p_cavitation" in res and res["eos"] != "tait":
+            raise err(f"{field}.p_cavitation", f'only for a liquid (eos = "tait"; this phase is '
+                                               f'"{res["eos"]}", whose pressure stays > 0): '
+                                               'remove it')
         if "p_ref" in res and res["eos"] != "tait":
             raise err(f"{field}.p_ref", f'only allowed for eos = "tait" (this phase is '
                                         f'"{res["eos"]}"); remove p_ref or set eos = "tait"')

@@ -19,7 +19,7 @@ from typing import Any, Callable, Iterable
 from sphimpact.errors import InputError
 
 __all__ = ["Spec", "Num", "Choice", "Bool", "Name", "PhaseRef", "NameList", "SameTypeAs",
-           "positive", "LENGTH", "fmt", "got", "one_line", "err", "suggest"]
+           "positive", "LENGTH", "fmt", "got", "one_line", "err", "suggest", "rest_pressures"]
 
 _NAME_RE = re.compile(r"^[A-Za-z0-9][A-Za-z0-9_.+-]*$")
 
@@ -235,3 +235,24 @@ def positive(what: str, unit: str) -> Num:
 
 
 LENGTH = positive("length", "m")
+
+
+def rest_pressures(phases: dict, names: Iterable[str]) -> dict:
+    """The rest pressure p_ref of each phase (docs/METHOD.md §1), phases given
+    by their validated tables and ``names`` in phase-id order: K = rho0 c0^2 /
+    gamma for a perfect gas; for a Tait liquid its p_ref if given, else the p0
+    of the first gas phase (else 101325 Pa), so that the phases are at rest
+    at one pressure."""
+    names = list(names)
+    gas_p0 = next((phases[n]["rho0"] * phases[n]["c0"] ** 2 / phases[n]["gamma"]
+                   for n in names if phases[n]["eos"] == "perfect_gas"), None)
+    out = {}
+    for n in names:
+        ph = phases[n]
+        if ph["eos"] == "perfect_gas":
+            out[n] = ph["rho0"] * ph["c0"] ** 2 / ph["gamma"]
+        elif ph.get("p_ref") is not None:
+            out[n] = ph["p_ref"]
+        else:
+            out[n] = gas_p0 if gas_p0 is not None else 101325.0
+    return out

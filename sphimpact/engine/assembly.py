@@ -33,6 +33,7 @@ from sphimpact.errors import InputError
 from sphimpact.jit import dim_tag
 from sphimpact.physics.effects import (EFFECTS, KEY_PATHS, effect, key_index, key_value,
                                       key_values)
+from sphimpact.physics.eos import PMIN
 from sphimpact.physics.fluxes import RIEMANN_SOLVERS, same_phase_variant
 from sphimpact.physics.muscl import LIMITERS
 from sphimpact.physics.wall_motion import (domain_measure, engine_motion, probes_at,
@@ -67,7 +68,7 @@ def switches_for(scene, effects) -> Switches:
     riemann = RIEMANN_SOLVERS[num["riemann"]]
     muscl = "muscl" in effects
     limiter = LIMITERS[key_value(scene, "numerics.limiter")]
-    return Switches(**{e.name: int(e.name in effects) for e in EFFECTS},
+    return Switches(**{e.name: int(e.name in effects) for e in EFFECTS if e.switch},
                     same_variant=same_phase_variant(muscl, limiter, riemann,
                                                     "gravity" in effects),
                     riemann=riemann)
@@ -118,8 +119,11 @@ class Engine:
         walls = np.ascontiguousarray(walls, dtype=float)
         motion, lo, hi = engine_motion(scene, setup, "wall_motion" in self.effects, walls,
                                        probe_pts, setup.domain_lo, setup.domain_hi)
-        self.params = Params(self.cfl, self.grav, self.eta, self.shift, rk_a, rk_b,
-                             np.ascontiguousarray(setup.eos, dtype=float), walls, gvec,
+        eos = np.array(setup.eos, dtype=float)
+        if "cavitation" not in self.effects:
+            eos[:, PMIN] = -np.inf      # the floor is inert (physics/eos.py)
+        self.params = Params(self.cfl, self.grav, self.eta, self.shift, rk_a, rk_b, eos,
+                             walls, gvec,
                              probe_pts, iprobe, lo, hi, 1, self.rows, dim_tag(d),
                              np.array(key_values(scene), dtype=float), effect_rows, motion)
         self.kernel = stepper(self.switches)   # compiled on first use (or loaded from cache)
@@ -256,6 +260,7 @@ class Engine:
         buf[rows.probe:rows.fill, 0] = col
         buf[rows.fill, 0] = np.nan
         buf[rows.void, 0] = np.nan
+        buf[rows.fill_bulk, 0] = np.nan
 
     def warm_up(self, y, buf):
         """Compile (or load from the cache) the stepper, without a step."""
@@ -313,9 +318,10 @@ class Engine:
         self.nl.x_build[:] = np.inf       # (an infinite displacement fails the Verlet check)
 
     def final_void(self, y):
-        """(min filling ratio, void-flagged particles) of the state y."""
+        """(min filling ratio, void-flagged particles, min filling ratio away
+        from walls and the interface) of the state y."""
         self.rhs(y)
-        return self.filling_min, float(self.ws.void_count[0])
+        return self.filling_min, float(self.ws.void_count[0]), float(self.ws.fillbulk[0])
 
     def finish(self):
         """Attributes of the run from the engine."""
@@ -334,7 +340,7 @@ def evaluate_rhs(y, phase, eos, walls, gvec, eta, sw: Switches, shift=2.0, compi
     lay = StateLayout.from_rows(y.shape[0])
     d, n = lay.d, y.shape[1]
     eos = np.ascontiguousarray(eos, dtype=float)
-    effects = [e.name for e in EFFECTS if getattr(sw, e.name)]
+    effects = [e.name for e in EFFECTS if e.switch and getattr(sw, e.name)]
     rows = diagnostic_rows(0, 0, eos.shape[0])
     ws = workspace(d, n, 1, n_record(rows), eos.shape[0], 0, effects, numba.get_num_threads())
     key_array = np.full(len(KEY_PATHS), np.nan)

@@ -21,7 +21,7 @@ import numpy as np
 from numba import njit
 
 from sphimpact.engine.state import particle_fields
-from sphimpact.physics.eos import internal_energy_table
+from sphimpact.physics.eos import internal_energy_table, table_internal_energy
 from sphimpact.physics.kernels import kernel_w
 
 PROBE_METHOD = "shepard"
@@ -33,14 +33,15 @@ FAILURE_QUANTITY = {NON_FINITE: "non-finite state", NON_POSITIVE: "non-positive 
 #: pressures, interface probes (height and velocity, interleaved), mass,
 #: volume and pressure integral per phase (sums over particles), kinetic /
 #: potential / internal energy, the columns of the active effects
-#: (physics/effects.py ``Effect.columns``), filling ratio, void particles.
+#: (physics/effects.py ``Effect.columns``), filling ratio, void particles, the
+#: filling ratio away from walls and the interface.
 #: One step's rows probe .. fill - 1 are a vector ``col`` (col[0] is row
 #: ``probe``): ``record`` writes rows probe .. ie, the effects' stage hooks
 #: theirs; rows mass .. ie are sums over particles (over ranks under MPI).
 #: Built by :func:`diagnostic_rows`.
 DiagnosticRows = namedtuple("DiagnosticRows", [
     "t", "dt", "probe", "n_probe", "iface", "n_iface", "mass", "n_phase", "volume", "pvol",
-    "ke", "pe", "ie", "effect", "fill", "void", "n"])
+    "ke", "pe", "ie", "effect", "fill", "void", "fill_bulk", "n"])
 
 
 def diagnostic_rows(n_probe, n_iface, n_phase, n_effect_columns=0) -> DiagnosticRows:
@@ -53,7 +54,7 @@ def diagnostic_rows(n_probe, n_iface, n_phase, n_effect_columns=0) -> Diagnostic
     effect = ke + 3
     fill = effect + n_effect_columns
     return DiagnosticRows(0, 1, probe, n_probe, iface, n_iface, mass, n_phase, volume, pvol,
-                          ke, ke + 1, ke + 2, effect, fill, fill + 1, fill + 2)
+                          ke, ke + 1, ke + 2, effect, fill, fill + 1, fill + 2, fill + 3)
 
 
 def n_record(rows: DiagnosticRows) -> int:
@@ -135,7 +136,7 @@ def record(y, n, phase, eos, rho, p, h, grav, probe_pts, iprobe, lo, hi, col, pd
         ke += 0.5 * q2 / m
         pe += m * grav * x[d - 1, i]
         r = rho[i]
-        ie += m * (et[ph, 0] * (et[ph, 1] - 1.0 / r) + et[ph, 2] * (r ** et[ph, 4] - et[ph, 3]))
+        ie += m * table_internal_energy(et, ph, r)
         if status == 0:
             ok = np.isfinite(m) and np.isfinite(omega[i]) and np.isfinite(q2)
             if not ok:

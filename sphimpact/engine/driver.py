@@ -120,7 +120,8 @@ def simulate(scene, progress=None, comm=None) -> RunResult | None:
     buf = buf[:, :nstep + 1]
     if not status:
         # the filling ratio and void flags of the final state
-        buf[rows.fill, nstep], buf[rows.void, nstep] = engine.final_void(y)
+        buf[rows.fill, nstep], buf[rows.void, nstep], buf[rows.fill_bulk, nstep] = \
+            engine.final_void(y)
     extra = engine.finish()
     extra = {"n_pairs": int(engine.pairs), **extra}     # (all ranks: a reduction under MPI)
     if monitor is not None:
@@ -131,6 +132,11 @@ def simulate(scene, progress=None, comm=None) -> RunResult | None:
         return None
     return _result(scene, setup, engine, buf, snaps, snap_t, nstep, wall, compile_time, extra,
                    status, t, bad)
+
+
+def _finite_or_nan(row):
+    """A copy of a buffer row with inf (a minimum over no particle) as NaN."""
+    return np.where(np.isfinite(row), row, np.nan)
 
 
 def _result(scene, setup, engine, buf, snaps, snap_t, nstep, wall, compile_time, extra,
@@ -158,6 +164,7 @@ def _result(scene, setup, engine, buf, snaps, snap_t, nstep, wall, compile_time,
         filling_min=buf[rows.fill].copy(),
         phase_volume=volume, phase_pressure=pressure, void_fraction=void,
         void_particles=buf[rows.void].copy(),
+        filling_min_bulk=_finite_or_nan(buf[rows.fill_bulk]),
         interface_names=[name for name, _, _ in setup.interface_probes],
         interface_phase=[setup.phase_names[k] for _, _, k in setup.interface_probes],
         interface_height=iface[0::2].copy(),

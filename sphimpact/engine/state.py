@@ -28,7 +28,7 @@ from numba import njit
 
 from sphimpact.jit import dim_tag  # noqa: F401  (re-exported)
 from sphimpact.physics.effects import EFFECTS
-from sphimpact.physics.eos import C0, GAMMA, PREF, RHO0
+from sphimpact.physics.eos import C0, GAMMA, PMIN, PREF, RHO0
 
 __all__ = ["StateLayout", "row_omega", "row_mass", "row_momentum", "particle_fields", "primitives",
            "start_derivative",
@@ -100,7 +100,8 @@ def start_derivative(v0, dy):
 @njit(cache=True, error_model="numpy")
 def primitives(y, phase, eos, eta, rho, u, p, c, h):
     """Primitive variables of the packed particle state y (engine/state.py):
-    rho = m/omega, u = q/m, p(rho), c(rho), h = eta omega^(1/d)."""
+    rho = m/omega, u = q/m, p(rho) (floored at the phase's p_cav, eos.PMIN), c(rho),
+    h = eta omega^(1/d)."""
     d = (y.shape[0] - 2) // 2
     n = y.shape[1]
     _, omega, mass, mom = particle_fields(y, d)
@@ -121,7 +122,10 @@ def primitives(y, phase, eos, eta, rho, u, p, c, h):
         kk = rho0 * c0 * c0 / gam
         s = r / rho0
         sg = s ** gam
-        p[i] = eos[k, PREF] + kk * (sg - 1.0)
+        pk = eos[k, PREF] + kk * (sg - 1.0)
+        if pk < eos[k, PMIN]:   # [cavitation] the floor p_cav (-inf: none; NaN stays)
+            pk = eos[k, PMIN]
+        p[i] = pk
         c[i] = c0 * np.sqrt(sg / s)
         if d == 1:
             h[i] = eta * om
@@ -170,7 +174,8 @@ def empty_neighbour_list(d, n):
 #: Work arrays every effect set has: primitives; RK stage derivatives and
 #: state; the diagnostics column of one step and the probe denominators
 #: (partial sums under MPI); kernel sums, position divergences and the
-#: near-wall/interface marks, the minimum kernel sum ``fillmin`` (1,) and the
+#: near-wall/interface marks, the minimum kernel sum ``fillmin`` (1,), that of the
+#: particles away from walls and the interface ``fillbulk`` (1,) and the
 #: void-flagged count ``void_count`` (1,) (physics/shifting.py kernel_sums); the
 #: largest speed per phase (shifting's U_k, given by the driver under MPI);
 #: per-thread derivative rows of the threaded same-phase loop
@@ -178,7 +183,7 @@ def empty_neighbour_list(d, n):
 #: row (the stepper stores particles in cell order, engine/neighbours.py
 #: cell_order; output puts them back).
 _BASE_ARRAYS = ("rho", "u", "p", "c", "h", "ks", "ystage", "col", "pden", "fill", "divr",
-                "near", "fillmin", "void_count", "umax", "tbuf", "order")
+                "near", "fillmin", "fillbulk", "void_count", "umax", "tbuf", "order")
 _EFFECT_ARRAYS = tuple((e.name, a) for e in EFFECTS for a in e.arrays)
 
 Workspace = namedtuple("Workspace", list(_BASE_ARRAYS) + [a.name for _, a in _EFFECT_ARRAYS])
@@ -198,7 +203,7 @@ def workspace(d, n, n_stages, n_col, n_phase, n_probe, effects, n_threads, prim=
     base = prim + (np.empty((n_stages, nr, n)), np.empty((nr, n)), np.empty(max(n_col, 0)),
                    np.zeros(n_probe if partial_probes else 0), np.empty(n), np.empty(n),
                    np.zeros(n, np.int8), np.full(1, np.nan), np.full(1, np.nan),
-                   np.zeros(n_phase), np.zeros((nt, nr, n)), np.arange(n, dtype=np.int64))
+                   np.full(1, np.nan), np.zeros(n_phase), np.zeros((nt, nr, n)), np.arange(n, dtype=np.int64))
     active = set(effects)
     extra = []
     for name, arr in _EFFECT_ARRAYS:

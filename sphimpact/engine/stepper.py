@@ -75,7 +75,7 @@ from sphimpact.engine.threads import (geometry_threaded, pair_vectors_threaded,
                                       shifting_threaded, sums_threaded, thread_count)
 from sphimpact.jit import variant
 from sphimpact.physics import fluxes as F
-from sphimpact.physics.effects import EFFECT_NAMES, effect_index, key_index
+from sphimpact.physics.effects import SWITCH_NAMES, effect_index, key_index
 from sphimpact.physics.fluxes import ACOUSTIC
 from sphimpact.physics.gravity import body_force, time_step_limit
 from sphimpact.physics.kernels import SUPPORT
@@ -100,10 +100,10 @@ WM = effect_index("wall_motion")
 AT_STEP, AT_DT, AT_STAGE, AT_STAGE_READY, AT_UPDATE, AT_RECORD = range(6)
 DONE, NEED_DT, NEED_HALO, NEED_STATE, NEED_RECORD = range(5)
 
-#: The compiled switches: one per registered effect (0/1), then the scheme's
+#: The compiled switches: one per registered effect with a switch (0/1), then the scheme's
 #: specialisation: the same-phase loop variant (physics/fluxes.same_phase_variant)
 #: and the Riemann solver of the contact loops.
-Switches = namedtuple("Switches", list(EFFECT_NAMES) + ["same_variant", "riemann"])
+Switches = namedtuple("Switches", list(SWITCH_NAMES) + ["same_variant", "riemann"])
 
 #: The scalar and small-array inputs of a stepper call. ``keys``: the effect
 #: keys' values (physics/effects.py KEY_PATHS order: ``keys[key_index(path)]``);
@@ -118,7 +118,7 @@ Params = namedtuple("Params", ["cfl", "grav", "eta", "shift", "rk_a", "rk_b", "e
 
 def switches_tag(sw: Switches) -> str:
     """The variant name of a switch set, e.g. stepper_g1w1i1m1r1s0_v6_ac."""
-    eff = "".join(f"{name[0]}{int(getattr(sw, name))}" for name in EFFECT_NAMES)
+    eff = "".join(f"{name[0]}{int(getattr(sw, name))}" for name in SWITCH_NAMES)
     return f"stepper_{eff}_v{int(sw.same_variant)}_{'ac' if sw.riemann == ACOUSTIC else 'ex'}"
 
 
@@ -269,14 +269,16 @@ def stepper(sw: Switches):
                 npairs = k_m
                 if s == 0:
                     # the kernel-sum filling ratio of the step's start state
-                    cmin, nvoid = kernel_sums(k_s, k_w, k_m, pi, pj, rr, ff, h, omega, nl.g_h,
+                    cmin, nvoid, cbulk = kernel_sums(k_s, k_w, k_m, pi, pj, rr, ff, h, omega, nl.g_h,
                                               nl.g_omega, ws.fill, ws.divr, ws.near, n_own,
                                               dtag)
                     ws.fillmin[0] = cmin
+                    ws.fillbulk[0] = cbulk
                     ws.void_count[0] = nvoid
                     if mode == MODE_ADVANCE:
                         buf[rows.fill, nstep] = cmin
                         buf[rows.void, nstep] = nvoid
+                        buf[rows.fill_bulk, nstep] = cbulk
                 if SHIFTING:
                     if not sync:
                         phase_speed_max(u, phase, ws.umax)   # U_k (the driver's under MPI)
@@ -428,6 +430,7 @@ def stepper(sw: Switches):
                     buf[rows.probe + r, nstep] = ws.col[r]
                 buf[rows.fill, nstep] = np.nan   # filled at the next step's first stage
                 buf[rows.void, nstep] = np.nan
+                buf[rows.fill_bulk, nstep] = np.nan
                 if status != 0:
                     break
         ctl.pairs[0] = npairs

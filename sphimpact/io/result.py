@@ -53,6 +53,8 @@ class RunResult:
     # (NaN for an open domain), and the void-flagged particles (shifting.kernel_sums)
     void_fraction: np.ndarray | None = None       # (n_time,) 1
     void_particles: np.ndarray | None = None      # (n_time,) count
+    # min kernel sum over the particles away from walls and the interface (NaN: none)
+    filling_min_bulk: np.ndarray | None = None    # (n_time,) 1
     # the case's own time series (Case.outputs): name -> (units, long_name, (n_time,))
     case_outputs: dict = field(default_factory=dict)
     # diagnostics columns of the active effects (physics/effects.py Effect.columns):

@@ -17,6 +17,7 @@ Layout (dimensions ``time``, ``probe``, ``snapshot``, ``particle``, ``phase``)::
     filling_min(time)             1      smallest kernel sum (void-cavity criterion)
     void_fraction(time)           1      1 - total volume / domain measure (closed domains)
     void_particles(time)          1      particles with an incomplete neighbourhood
+    filling_min_bulk(time)        1      filling_min over the particles away from walls/interface
     kinetic_energy(time)          J*
     potential_energy(time)        J*
     internal_energy(time)         J*     barotropic, relative to the rest state
@@ -288,6 +289,15 @@ def to_dataset(result: RunResult) -> xr.Dataset:
             "long_name": "number of particles away from walls and the interface with an "
                          "incomplete neighbourhood (position divergence below 0.75 d)",
             "comment": "sampled at the first stage of each step, as filling_min"})
+    if result.filling_min_bulk is not None:
+        data_vars["filling_min_bulk"] = ("time", _f64("filling_min_bulk", result.filling_min_bulk,
+                                                      (nt,)), {
+            "units": "1",
+            "long_name": "minimum kernel sum over the particles away from walls and the "
+                         "interface (no wall mirror and no particle of another phase among "
+                         "their neighbours): the bulk filling ratio",
+            "comment": "sampled at the first stage of each step, as filling_min; NaN when no "
+                       "particle is away from walls and the interface"})
     for name, (units, long_name, values, *axis) in (result.case_outputs or {}).items():
         if name in data_vars or name in coords:
             raise ValueError(f"RunResult.case_outputs: {name!r} clashes with a stored variable")

@@ -261,10 +261,12 @@ class DecomposedEngine:
         return self.comm.allreduce(int(ok), MPI.MIN) == 1
 
     def _fill_min(self):
-        """(min filling ratio, void-flagged particles) over all ranks."""
+        """(min filling ratio, void-flagged particles, min filling ratio away
+        from walls and the interface) over all ranks."""
         from mpi4py import MPI
         return (self.comm.allreduce(float(self.eng.ws.fillmin[0]), MPI.MIN),
-                self.comm.allreduce(float(self.eng.ws.void_count[0]), MPI.SUM))
+                self.comm.allreduce(float(self.eng.ws.void_count[0]), MPI.SUM),
+                self.comm.allreduce(float(self.eng.ws.fillbulk[0]), MPI.MIN))
 
     # ---------------- the driver's interface ----------------
     def domain_measure(self, times):
@@ -294,7 +296,7 @@ class DecomposedEngine:
         sl.sort()
         v0 = np.zeros((d, sl.size))   # the stepper's initial transport velocity
         mine = y0[:, sl]
-        h = snapshot_fields(mine, self.setup.phase[sl], self.setup.eos, self.eng.eta)["h"]
+        h = snapshot_fields(mine, self.setup.phase[sl], self.eng.params.eos, self.eng.eta)["h"]
         self._decompose(mine, v0, self.setup.phase[sl], gid[sl], h)
         return self.y
 
@@ -314,6 +316,7 @@ class DecomposedEngine:
         buf[rows.probe:rows.fill, 0] = col
         buf[rows.fill, 0] = np.nan
         buf[rows.void, 0] = np.nan
+        buf[rows.fill_bulk, 0] = np.nan
 
     def warm_up(self, y, buf):
         self.eng.warm_up(self.y, buf)
@@ -376,7 +379,8 @@ class DecomposedEngine:
             elif need == NEED_RECORD:
                 nstep = int(ctl.step[0])
                 # the step's start state
-                buf[rows.fill, nstep - 1], buf[rows.void, nstep - 1] = self._fill_min()
+                (buf[rows.fill, nstep - 1], buf[rows.void, nstep - 1],
+                 buf[rows.fill_bulk, nstep - 1]) = self._fill_min()
                 col = e.ws.col
                 status, bad = self._reduce_record(col, e.ws.pden, int(ctl.status[0]),
                                                   int(ctl.bad[0]))
@@ -385,6 +389,7 @@ class DecomposedEngine:
                 buf[rows.probe:rows.fill, nstep] = col
                 buf[rows.fill, nstep] = np.nan
                 buf[rows.void, nstep] = np.nan
+                buf[rows.fill_bulk, nstep] = np.nan
                 if status:
                     return status, bad
 
@@ -398,7 +403,7 @@ class DecomposedEngine:
         order = np.argsort(gid)
         yy = np.hstack([p[1] for p in parts])[:, order]
         phase = np.concatenate([p[2] for p in parts])[order]
-        return snapshot_fields(yy, phase, self.setup.eos, self.eng.eta)
+        return snapshot_fields(yy, phase, self.eng.params.eos, self.eng.eta)
 
     def particles(self, y):
         """(ids, positions (d, n), volumes, phase ids) of every particle, on every rank."""
@@ -424,7 +429,7 @@ class DecomposedEngine:
         except DEGENERATE:
             ok = False
         if not self._all_ok(ok):
-            return np.nan, np.nan
+            return np.nan, np.nan, np.nan
         return self._fill_min()
 
     def finish(self):

@@ -23,9 +23,10 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-from sphimpact.config.specs import Bool, Choice, Num, NumList, Spec, WallRef, err
+from sphimpact.config.specs import Bool, Choice, Num, NumList, Spec, WallRef, err, rest_pressures
 
-__all__ = ["Effect", "Key", "WorkArray", "Column", "EFFECTS", "EFFECT_NAMES", "KEY_PATHS",
+__all__ = ["Effect", "Key", "WorkArray", "Column", "EFFECTS", "EFFECT_NAMES", "SWITCH_NAMES",
+           "KEY_PATHS",
            "effect", "effect_index", "effect_keys", "key_index", "key_value", "key_values"]
 
 
@@ -79,6 +80,10 @@ class Effect:
     #: cross-check of its keys in a resolved scene, check(case, data): raises
     #: InputError naming the key (config/scene.py, after the per-key specs)
     check: Callable[[Any, dict], None] | None = None
+    #: False: the effect acts through the values of the phase table (a column
+    #: the engine fills only when it is active), so it has no compiled switch
+    #: and no stepper variant of its own
+    switch: bool = True
 
 
 #: Laws of a moving wall (physics/wall_motion.py): displacement s(t) along the
@@ -138,6 +143,24 @@ def _check_standoff(case, data: dict) -> None:
     if num.get("wall_standoff", 0.0) > 0 and not num.get("shifting", False):
         raise err("numerics.wall_standoff", "corrects the transport velocity of shifting: set "
                                             "numerics.shifting = true, or wall_standoff = 0")
+
+
+def _cavitating(scene) -> bool:
+    """A phase in use gives phases.<name>.p_cavitation."""
+    return any("p_cavitation" in scene.data["phases"][name] for name in scene.phases)
+
+
+def _check_cavitation(case, data: dict) -> None:
+    """A liquid cavitates below its rest pressure, never at rest."""
+    names = case.phases(data)
+    pref = rest_pressures(data["phases"], names)
+    for n in names:
+        pc = data["phases"][n].get("p_cavitation")
+        if pc is not None and pc >= pref[n]:
+            raise err(f"phases.{n}.p_cavitation",
+                      f"{pc:g} Pa is not below the liquid's rest pressure {pref[n]:g} Pa "
+                      "(at rest it would cavitate): give a lower one, e.g. 2339 Pa (water's vapour "
+                      "pressure at 20 C)")
 
 
 def _threads(nt: int) -> int:
@@ -248,9 +271,19 @@ EFFECTS: tuple[Effect, ...] = (
                         "inward normal", reduce="max")),
         check=_check_wall_motion,
     ),
+    Effect(
+        "cavitation",
+        "one-fluid pressure cut-off: a liquid's pressure, Riemann and contact pressures "
+        "floored at its phases.<name>.p_cavitation (physics/eos.py, physics/fluxes.py)",
+        implied=_cavitating,
+        check=_check_cavitation,
+        switch=False,   # the phase table's PMIN column: -inf unless active
+    ),
 )
 
 EFFECT_NAMES: tuple[str, ...] = tuple(e.name for e in EFFECTS)
+#: The effects with a compiled switch (engine/stepper.Switches), in registry order.
+SWITCH_NAMES: tuple[str, ...] = tuple(e.name for e in EFFECTS if e.switch)
 _BY_NAME = {e.name: e for e in EFFECTS}
 
 #: Every effect key, in registry order: the compiled stepper reads the

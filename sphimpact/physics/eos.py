@@ -7,6 +7,11 @@ A perfect isentropic gas has p_ref = K (p = p0 (rho/rho0)^gamma, p0 = K); a
 Tait liquid has gamma = 7 and p_ref = the gas p0, so that both phases are at
 rest at the same pressure. Every particle carries a phase id; the constants
 of phase k are row k of the phase table ``eos`` (columns below).
+
+Cavitation (the ``cavitation`` effect, docs/METHOD.md §3.6): a phase with a
+cavitation pressure p_cav has p(rho) = max(p_Tait(rho), p_cav), the one-fluid
+pressure cut-off model (e.g. Liu, Khoo & Xie 2004); column PMIN holds p_cav,
+-inf for a phase without it (max(p, -inf) = p: the floor is then inert).
 """
 from __future__ import annotations
 
@@ -14,8 +19,8 @@ import numpy as np
 from numba import njit
 
 # Columns of the phase table.
-RHO0, C0, GAMMA, PREF, KCOEF = 0, 1, 2, 3, 4
-N_EOS_COLUMNS = 5
+RHO0, C0, GAMMA, PREF, KCOEF, PMIN = 0, 1, 2, 3, 4, 5
+N_EOS_COLUMNS = 6
 
 
 @njit(cache=True)
@@ -68,8 +73,11 @@ def eos_internal_energy(rho, rho0, c0, gamma, pref):
 def internal_energy_table(eos):
     """Per phase, the constants of eos_internal_energy computed as there:
     (p_ref - K, 1/rho0, K/(rho0^gamma (gamma - 1)), rho0^(gamma - 1), gamma - 1),
-    so that e(rho) = t0 (t1 - 1/rho) + t2 (rho^t4 - t3) costs one power."""
-    out = np.empty((eos.shape[0], 5))
+    so that e(rho) = t0 (t1 - 1/rho) + t2 (rho^t4 - t3) costs one power; then
+    the cavitation floor's (rho_cav, e(rho_cav), p_cav): below rho_cav = rho(p_cav)
+    the pressure is p_cav, so e(rho) = e(rho_cav) + p_cav (1/rho_cav - 1/rho)
+    (see cavitating_internal_energy; rho_cav = 0 without a floor)."""
+    out = np.empty((eos.shape[0], 8))
     for q in range(eos.shape[0]):
         rho0 = eos[q, RHO0]
         c0 = eos[q, C0]
@@ -80,14 +88,37 @@ def internal_energy_table(eos):
         out[q, 2] = k / (rho0 ** gamma * (gamma - 1.0))
         out[q, 3] = rho0 ** (gamma - 1.0)
         out[q, 4] = gamma - 1.0
+        pc = eos[q, PMIN]
+        rc = eos_density(pc, rho0, c0, gamma, eos[q, PREF]) if np.isfinite(pc) else 0.0
+        out[q, 5] = rc
+        out[q, 6] = eos_internal_energy(rc, rho0, c0, gamma, eos[q, PREF]) if rc > 0.0 else 0.0
+        out[q, 7] = pc if rc > 0.0 else 0.0
     return out
+
+
+@njit(cache=True, inline="always")
+def table_internal_energy(et, ph, r):
+    """e(rho) of phase ph from its row of internal_energy_table, floor included."""
+    if r < et[ph, 5]:
+        return et[ph, 6] + et[ph, 7] * (1.0 / et[ph, 5] - 1.0 / r)
+    return et[ph, 0] * (et[ph, 1] - 1.0 / r) + et[ph, 2] * (r ** et[ph, 4] - et[ph, 3])
+
+
+def cavitating_internal_energy(rho, rho0, c0, gamma, pref, pcav):
+    """Reference (plain Python) e(rho) = int_{rho0}^{rho} max(p(r), p_cav)/r^2 dr."""
+    rc = float(eos_density(pcav, rho0, c0, gamma, pref))
+    if rho >= rc:
+        return float(eos_internal_energy(rho, rho0, c0, gamma, pref))
+    return float(eos_internal_energy(rc, rho0, c0, gamma, pref)) + pcav * (1.0 / rc - 1.0 / rho)
 
 
 def phase_table(phases: list[dict]) -> np.ndarray:
     """Build the (n_phase, N_EOS_COLUMNS) table from resolved phase dicts
-    (keys rho0, c0, gamma and p_ref; p_ref = K for a perfect gas)."""
+    (keys rho0, c0, gamma and p_ref; p_ref = K for a perfect gas; optional
+    p_cavitation, else -inf)."""
     table = np.zeros((len(phases), N_EOS_COLUMNS))
     for k, ph in enumerate(phases):
         kcoef = ph["rho0"] * ph["c0"] ** 2 / ph["gamma"]
-        table[k] = (ph["rho0"], ph["c0"], ph["gamma"], ph["p_ref"], kcoef)
+        table[k] = (ph["rho0"], ph["c0"], ph["gamma"], ph["p_ref"], kcoef,
+                    ph.get("p_cavitation", -np.inf))
     return table

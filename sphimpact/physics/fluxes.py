@@ -15,6 +15,8 @@ For a pair (i, j) with e = e_ij, A = A_ij, w = omega_i omega_j:
                to the fluid particle only: p* = p_i - rho_i c_i (u_i - u_w).n
                for the particle's own mirror (n: the wall's inward normal,
                physics/walls.py; e_ij = -n).
+  cavitation   p_E and p* are floored at the phase's cavitation pressure
+               (eos.PMIN, -inf without one): a pair never pulls below it.
 
 Pair terms of fluid pairs are antisymmetric, so mass and momentum are
 conserved to round-off. The loops below are *how* the pairs run (serial
@@ -30,7 +32,7 @@ from numba import njit
 
 from sphimpact.jit import variant
 
-from sphimpact.physics.eos import RHO0, C0, GAMMA, PREF, eos_density_sound
+from sphimpact.physics.eos import RHO0, C0, GAMMA, PMIN, PREF, eos_density_sound
 from sphimpact.physics.muscl import MINMOD, minmod, van_leer
 from sphimpact.physics.riemann import acoustic_sample, acoustic_star, exact_sample, exact_star
 
@@ -162,6 +164,10 @@ def same_phase_loop(muscl: bool, limiter: int, riemann: int, hydrostatic: bool):
                         s, brl[q], uln, brr[q], urn,
                         eos[ph, RHO0], eos[ph, C0], eos[ph, GAMMA], eos[ph, PREF],
                         eos[ph, RHO0], eos[ph, C0], eos[ph, GAMMA], eos[ph, PREF])
+                # [cavitation] no tension below the phase's p_cav (-inf: none; METHOD §3.6)
+                pc = eos[phasee[i], PMIN]
+                if pE < pc:
+                    pE = pc
                 # u_E: normal part from the Riemann problem, tangential part upwind
                 if side < 0.0:
                     for a in range(d):
@@ -224,6 +230,10 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool):
                     rhoe[i], uln, rhor[j], urn,
                     eos[phl, RHO0], eos[phl, C0], eos[phl, GAMMA], eos[phl, PREF],
                     eos[phr, RHO0], eos[phr, C0], eos[phr, GAMMA], eos[phr, PREF])
+            # [cavitation] the contact cannot pull below either side's p_cav
+            pc = max(eos[phasee[i], PMIN], eos[phaser[j], PMIN])
+            if ps < pc:
+                ps = pc
             w = omegae[i] * omegar[j]
             vi = 0.0  # (u* e - v0_i).A
             vj = 0.0

@@ -42,8 +42,9 @@ VOID_DIVERGENCE = 0.75
 def kernel_sums(k_s, k_w, k_m, pi, pj, rr, ff, h, omega, gh, gomega, out, divr, near, n_min,
                 dtag):
     """out_i = C_i (filling ratio, see above) and divr_i = div r_i (position
-    divergence); returns (min C_i, the number of void-flagged particles) over
-    the particles [0, n_min) (the owned ones under MPI).
+    divergence); returns (min C_i, the number of void-flagged particles, min C_i
+    over the particles away from walls and the interface) over the particles
+    [0, n_min) (the owned ones under MPI; inf when there are none).
 
     Void flag (docs/METHOD.md §3.4; SPHinXsys' surface indicator): the
     position divergence div r_i = sum_j omega_j r_ij F_ij (the trace of the
@@ -78,13 +79,17 @@ def kernel_sums(k_s, k_w, k_m, pi, pj, rr, ff, h, omega, gh, gomega, out, divr, 
         out[i] += gomega[g] * kernel_w(rr[k], 0.5 * (h[i] + gh[g]), d)
         near[i] = 1
     cmin = np.inf
+    cbulk = np.inf
     nvoid = 0
     for i in range(n_min):
         if out[i] < cmin:
             cmin = out[i]
-        if near[i] == 0 and divr[i] < VOID_DIVERGENCE * d:
-            nvoid += 1
-    return cmin, nvoid
+        if near[i] == 0:
+            if out[i] < cbulk:
+                cbulk = out[i]
+            if divr[i] < VOID_DIVERGENCE * d:
+                nvoid += 1
+    return cmin, nvoid, cbulk
 
 
 @njit(cache=True)

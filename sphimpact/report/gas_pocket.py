@@ -18,6 +18,11 @@ from sphimpact.report.builder import Sweep
 from sphimpact.report.common import _esc, _Figures, _html_table
 
 
+#: The void diagnostics a run records (docs/METHOD.md §3.4); filling_min_bulk
+#: (away from walls and the interface) is absent from older runs.
+VOID_SERIES = ("void_particles", "void_fraction", "filling_min", "filling_min_bulk")
+
+
 def _series(sweep: Sweep, run) -> dict:
     """The run's pocket and void series (cached on the run)."""
     if "pocket" in run.cache:
@@ -26,8 +31,7 @@ def _series(sweep: Sweep, run) -> dict:
     ds = read_run(sweep.path / str(run.row["file"]), load=False)   # the series, not the snapshots
     try:
         d = {v: np.asarray(ds[v].values, dtype=float)
-             for v in ("time", "pocket_radius", "pocket_pressure", "void_particles",
-                       "void_fraction", "filling_min") if v in ds}
+             for v in ("time", "pocket_radius", "pocket_pressure") + VOID_SERIES if v in ds}
         d["ref"] = run.scene.case.reference_model(run.scene, ds)
         d["summary"] = run.scene.case.summary(ds, run.scene)
     finally:
@@ -47,7 +51,7 @@ def _void_series(sweep: Sweep, run) -> dict:
         ds = read_run(sweep.path / str(run.row["file"]), load=False)
         try:
             d = {v: np.asarray(ds[v].values, dtype=float)
-                 for v in ("time", "void_particles", "void_fraction", "filling_min") if v in ds}
+                 for v in ("time",) + VOID_SERIES if v in ds}
         finally:
             ds.close()
     run.cache["void"] = d
@@ -88,14 +92,19 @@ def section_pocket(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
     table = pd.DataFrame(rows)
     rel = figs.save_csv(table, "pocket_summary")
     out.append(f'<p>First maximum of the radius, the pocket pressure there and the period '
-               f'(back at the first minimum), against the model: '
+               f'(back at the first minimum), against the model; then the worst error over '
+               f'the first three complete cycles (the model is lossless: the errors grow with '
+               f'the scheme\'s damping, cycle by cycle): '
                f'<a href="{_esc(rel)}">pocket_summary.csv</a>.</p>')
     out.append(_html_table(table, {"case": "case", "dx_m": "dx [m]", "R_max": "R max [m]",
                                    "ref_R_max": "model [m]", "R_max_error": "error",
                                    "p_pocket_min": "p at R max [Pa]",
                                    "ref_p_pocket_min": "model [Pa]",
                                    "p_pocket_min_error": "error", "period": "period [s]",
-                                   "ref_period": "model [s]", "period_error": "error"}))
+                                   "ref_period": "model [s]", "period_error": "error",
+                                   "cycles": "cycles", "R_max_error_worst": "R max worst",
+                                   "p_pocket_min_error_worst": "p worst",
+                                   "period_error_worst": "period worst"}))
     return "\n".join(out)
 
 
@@ -111,9 +120,14 @@ def section_void(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
         for ax, v in zip(axs, ("void_particles", "void_fraction", "filling_min")):
             ax.plot(d["time"], d[v], color=f"C{k % 10}", lw=1.2, label=r.name if v ==
                     "void_particles" else None)
+        bulk = d.get("filling_min_bulk")
+        if bulk is not None:
+            axs[2].plot(d["time"], bulk, color=f"C{k % 10}", lw=0.9, ls="--")
         rows.append({"case": r.name, "void_particles_max": float(np.nanmax(d["void_particles"])),
                      "void_fraction_max": float(np.nanmax(np.abs(d["void_fraction"]))),
-                     "filling_min": float(np.nanmin(d["filling_min"]))})
+                     "filling_min": float(np.nanmin(d["filling_min"])),
+                     "filling_min_bulk": (float(np.nanmin(bulk)) if bulk is not None
+                                          and np.isfinite(bulk).any() else np.nan)})
     for ax, lab in zip(axs, ("void-flagged particles", "void fraction", "min filling ratio")):
         ax.set_ylabel(lab, fontsize=8)
         ax.grid(True, alpha=0.3)
@@ -125,14 +139,16 @@ def section_void(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
         "<p>Void diagnostics (docs/METHOD.md &sect;3.4): particles away from walls and the "
         "interface whose position divergence is below 0.75 d (an incomplete neighbourhood: a "
         "hole), the void fraction 1 &minus; &Sigma;&omega;/(domain area) and the minimum "
-        "filling ratio. A void cavity shows in all three.</p>",
+        "filling ratio (solid: every particle; dashed: the particles away from walls and the "
+        "interface, the bulk). A void cavity shows in all three.</p>",
         figs.save_fig(fig, "pocket_void", "void diagnostics",
                       "Void-flagged particles, void fraction and minimum filling ratio against "
                       "time."),
         f'<p><a href="{_esc(rel)}">pocket_void.csv</a>:</p>',
         _html_table(table, {"case": "case", "void_particles_max": "max flagged",
                             "void_fraction_max": "max |void fraction|",
-                            "filling_min": "min filling"})])
+                            "filling_min": "min filling",
+                            "filling_min_bulk": "min bulk filling"})])
 
 
 __all__ = ["section_pocket", "section_void"]

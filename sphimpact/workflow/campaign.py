@@ -99,7 +99,7 @@ def _quantity_of(scene: Scene, path: tuple) -> str | None:
         return _GENERIC_SCALED[dotted]
     if path[0] == "phases" and path[-1] == "c0":
         return "sound_speed"
-    if path[0] == "phases" and path[-1] == "p_ref":
+    if path[0] == "phases" and path[-1] in ("p_ref", "p_cavitation"):
         return "pressure"
     return None
 

@@ -137,3 +137,34 @@ def test_total_energy_never_grows(cycle):
     # the cycle loses energy (the damping of R_max, -3.9 %: observed 17.6 %),
     # but not most of it (a bound at ~1.7 times the observed loss)
     assert 0.0 < loss < 0.3, loss
+
+
+def test_cavitation_floor_through_the_first_expansion(tmp_path):
+    """10 p0 (the hard case) to past the first maximum of the radius (0.4 s,
+    dx = 0.25 m) with the liquid's pressure floored at water's vapour
+    pressure (docs/METHOD.md §3.6). Without the floor the liquid goes into
+    tension here (-154 kPa gauge at 0.05 s, i.e. -53 kPa absolute: §8.5).
+    With it: no liquid particle below p_cav in any snapshot and some at it
+    (the floor acted), mass to round-off, the total energy of the floored
+    model never grows (1e-12 E0 per step, as test_total_energy_never_grows),
+    no void-flagged particle, and the first cycle's figures where the
+    unfloored run has them (R_max -4.5 %, p there +13.7 %: the tolerances
+    of the 2 p0 test)."""
+    pcav = 2339.0
+    sc = load_scene("gas_pocket_2d", COARSE + ["pocket.pressure=1008420.0",
+                                              f"phases.liquid.p_cavitation={pcav}",
+                                              "numerics.t_end=0.4",
+                                              "output.snapshot_every=0.02"])
+    ds = read_run(write_run(simulate(sc), tmp_path / "cav.nc"))
+    assert "cavitation" in ds.attrs["effects"].split(",")
+    liquid = ds["phase"].values == [str(n) for n in ds["phase_name"].values].index("liquid")
+    p = ds["p"].values[liquid]          # (snapshot, particle) -> the liquid's values
+    assert np.nanmin(p) >= pcav
+    assert np.sum(p == pcav) > 0
+    m = ds["phase_mass"].values
+    assert np.max(np.abs(m / m[:, :1] - 1)) < 1e-12
+    E = ds["kinetic_energy"].values + ds["internal_energy"].values
+    assert np.max(np.diff(E)) <= 1e-12 * abs(E[0])
+    assert np.nanmax(ds["void_particles"].values) == 0
+    s = sc.case.summary(ds, sc)
+    assert abs(s["R_max_error"]) < 0.08 and abs(s["p_pocket_min_error"]) < 0.2

@@ -12,7 +12,7 @@ from sphimpact.engine.assembly import Engine
 from sphimpact.engine.state import Workspace
 from sphimpact.engine.stepper import Switches, stepper, switches_tag
 from sphimpact.errors import InputError
-from sphimpact.physics.effects import EFFECT_NAMES, EFFECTS
+from sphimpact.physics.effects import EFFECTS, SWITCH_NAMES
 
 
 def _engine(name, overrides=()):
@@ -28,10 +28,13 @@ def _engine(name, overrides=()):
 ])
 def test_switches_and_arrays_follow_the_registry(name, overrides):
     e = _engine(name, overrides)
-    assert list(Switches._fields[:len(EFFECT_NAMES)]) == list(EFFECT_NAMES)
+    assert list(Switches._fields[:len(SWITCH_NAMES)]) == list(SWITCH_NAMES)
     for eff in EFFECTS:
         on = eff.name in e.effects
-        assert getattr(e.switches, eff.name) == int(on), eff.name
+        if eff.switch:
+            assert getattr(e.switches, eff.name) == int(on), eff.name
+        else:       # a table effect (cavitation): no switch, its phase-table column
+            assert eff.name not in Switches._fields
         for arr in eff.arrays:
             a = getattr(e.ws, arr.name)
             full = arr.shape(e.d, e.n, 2 if e.ws.tbuf.shape[0] else 1)
@@ -50,7 +53,7 @@ def test_effect_sets_compile_apart():
     assert switches_tag(a) != switches_tag(b)
     assert stepper(a) is stepper(a) and stepper(a) is not stepper(b)
     assert stepper(a).py_func.__qualname__ == switches_tag(a)
-    assert all(name[0] + str(getattr(a, name)) in switches_tag(a) for name in EFFECT_NAMES)
+    assert all(name[0] + str(getattr(a, name)) in switches_tag(a) for name in SWITCH_NAMES)
 
 
 def test_a_required_effect_cannot_be_disabled():

@@ -34,6 +34,12 @@ def test_filled_scenes_have_no_void():
         # dω/dt = ω ∇·v0, moves the sum: |void fraction| < 1e-6 (observed < 1e-7)
         assert np.nanmax(np.abs(r.void_fraction)) < 1e-6, name
         assert r.void_fraction[0] == pytest.approx(0.0, abs=1e-12)
+        # every step records the bulk filling ratio (2D: particles away from walls
+        # and the interface exist; the 1D column's are all within 2 h of one):
+        # never below the global minimum, ~1 in a filled lattice (> 0.97)
+        fb = r.filling_min_bulk
+        if name == "falling_patch_2d":
+            assert np.all(np.isfinite(fb)) and np.all(fb >= r.filling_min) and fb.min() > 0.97
         # the phase pressures of the rest state are the phases' p0
         assert np.allclose(r.phase_pressure[:, 0], r.phase_pressure[:, 0].mean(), rtol=1e-9)
 
@@ -55,6 +61,17 @@ def test_a_hole_in_the_liquid_is_flagged_and_shows_in_the_volume_balance():
     x = setup.y[lay.x][:, flagged]
     dist = np.hypot(x[0] - 2.5, x[1] - 4.0)
     assert dist.max() < 0.6 + 3 * 0.25         # all flagged particles border the hole
+    # the bulk filling ratio: the smallest kernel sum of the particles with
+    # near = 0, which the hole's ring lowers (a ring particle misses about a
+    # third of its support: observed ~0.7) below any particle of the intact
+    # bulk (>= 0.98: the lattice sum), and never below the global minimum
+    fill = eng.ws.fill[:eng.n]
+    bulk = eng.ws.near[:eng.n] == 0
+    assert float(eng.ws.fillbulk[0]) == fill[bulk].min()
+    assert eng.filling_min <= float(eng.ws.fillbulk[0]) < 0.9
+    ring = np.zeros(eng.n, bool)
+    ring[flagged] = True
+    assert fill[bulk & ~ring].min() > float(eng.ws.fillbulk[0])
     # volume balance: the missing particles' volume
     omega = setup.y[lay.omega]
     assert 1 - omega.sum() / setup.domain_measure == pytest.approx(

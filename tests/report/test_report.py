@@ -16,7 +16,6 @@ checks the falling_patch_2d sections (docs/METHOD.md §8.2).
 from __future__ import annotations
 
 import os
-import shutil
 import subprocess
 import sys
 from html.parser import HTMLParser
@@ -166,7 +165,8 @@ def test_cases_table_follows_the_index(built, sweeps):
 
 
 def test_page_opens_in_headless_browser(built):
-    browser = shutil.which("chromium") or shutil.which("chromium-browser")
+    from sphimpact.report.screenshot import find_browser
+    browser = find_browser()
     if browser is None:
         pytest.skip("chromium is not installed (apt-get install chromium)")
     proc = subprocess.run(
