@@ -426,6 +426,114 @@ def moving_wall_piston(t, H1, L, H2, rho_l, p0, gamma, wall, g=9.81, top="closed
 
 
 @dataclass(frozen=True)
+class SpringWallSolution:
+    """The spring-wall piston (:func:`spring_wall_piston`) at the times ``t``:
+    the liquid's bottom X, the wall's displacement s (positive into the
+    fluid) and velocities, the gas pressure on the wall p_b (absolute), and
+    the energy budget: E (mechanical + gas) and the energy the damper took,
+    D = int c s'^2 dt, so that E + D = E(0)."""
+
+    t: np.ndarray
+    X: np.ndarray
+    V: np.ndarray
+    s: np.ndarray
+    w: np.ndarray
+    p_b: np.ndarray
+    energy: np.ndarray
+    dissipated: np.ndarray
+
+
+def spring_wall_piston(t, H1, L, H2, rho_l, p0, gamma, wall_mass, stiffness, damping=0.0,
+                       g=9.81, top="closed", u0=0.0) -> SpringWallSolution:
+    """The piston model with a spring-mounted bottom wall (docs/METHOD.md §5.5):
+    a rigid wall of mass per area m (kg/m^2) on a spring k (Pa/m) and a damper
+    c (Pa s/m), at rest at s = 0 with the pressure p0 behind it (its weight
+    taken by the spring's preload), under the gas column between it and the
+    liquid's bottom X (per unit area, SI)::
+
+        rho_l L X'' = p_b - p_top - rho_l L g,       X(0) = H1, X'(0) = u0 (0)
+        m s''       = p0 - p_b - k s - c s',         s(0) = 0,  s'(0) = 0
+        p_b = p0 (H1 / (X - s))^gamma,  p_top = p0 (H2 / (H1 + H2 - X))^gamma (closed)
+
+    (p_top = p0 for ``top="open"``; isentropic massless gas, incompressible
+    liquid). Energy per unit area::
+
+        E = rho_l L (X'^2/2 + g X) + m s'^2/2 + k s^2/2 - p0 s
+            + p0 H1^gamma (X - s)^(1-gamma)/(gamma-1) + E_top(X),
+        E_top = p0 H2^gamma (H1 + H2 - X)^(1-gamma)/(gamma-1) (closed), p0 X (open)
+
+    with dE/dt = -c s'^2: the damper's dissipation D is integrated with the
+    motion, E + D is constant. A very stiff, light wall (k, m -> infinity and
+    k/m fixed above the fluid's frequencies) gives the fixed-wall piston."""
+    H1 = _positive("H1", H1)
+    L = _positive("L", L)
+    gamma = _gamma(gamma)
+    m = _positive("wall_mass", wall_mass)
+    k = float(stiffness)
+    c = float(damping)
+    if not (np.isfinite(k) and k >= 0.0):
+        raise InputError("stiffness", f"must be >= 0 Pa/m (got {stiffness!r})")
+    if not (np.isfinite(c) and c >= 0.0):
+        raise InputError("damping", f"must be >= 0 Pa s/m (got {damping!r})")
+    closed = _top(top) == "closed"
+    if closed:
+        H2 = _positive("H2", H2)
+    M = float(rho_l) * L
+    t = np.asarray(t, dtype=float)
+    if t.size and not (np.all(np.isfinite(t)) and t.min() >= 0.0):
+        raise InputError("t", "times must be finite and >= 0")
+
+    def p_top(X):
+        return p0 * (H2 / (H1 + H2 - X)) ** gamma if closed else p0 + 0.0 * X
+
+    def rhs(_tt, y):
+        X, V, sw, w, _ = y
+        pb = p0 * (H1 / (X - sw)) ** gamma
+        return [V, (pb - p_top(X)) / M - g, w, (p0 - pb - k * sw - c * w) / m, c * w * w]
+
+    def energy(X, V, sw, w):
+        e_top = (p0 * H2 ** gamma * (H1 + H2 - X) ** (1.0 - gamma) / (gamma - 1.0) if closed
+                 else p0 * X)
+        return (M * (0.5 * V * V + g * X) + 0.5 * m * w * w + 0.5 * k * sw * sw - p0 * sw
+                + p0 * H1 ** gamma * (X - sw) ** (1.0 - gamma) / (gamma - 1.0) + e_top)
+
+    t_end = float(t.max()) if t.size and t.max() > 0.0 else 1.0
+    # the wall's own period sqrt(m/k) may be far shorter than the piston's:
+    # the step is left to the error control (rtol 1e-10) with a bound per
+    # 1/200 of the span, as for the moving wall
+    e_scale = abs(energy(H1, float(u0), 0.0, 0.0)) + M * g * H1
+    sol = solve_ivp(rhs, (0.0, t_end), [H1, float(u0), 0.0, 0.0, 0.0], method=_METHOD, rtol=_RTOL,
+                    atol=[_ATOL * H1, _ATOL * H1, _ATOL * H1, _ATOL * H1, _ATOL * e_scale],
+                    dense_output=True, max_step=t_end / 200)
+    if sol.status < 0:
+        raise RuntimeError(f"spring-wall piston ODE failed at t = {sol.t[-1]:.6g} s: "
+                           f"{sol.message}")
+    X, V, sw, w, D = sol.sol(t.ravel()).reshape(5, *t.shape)
+    return SpringWallSolution(t=t, X=X, V=V, s=sw, w=w, p_b=p0 * (H1 / (X - sw)) ** gamma,
+                              energy=energy(X, V, sw, w), dissipated=D)
+
+
+def spring_wall_linear_modes(H1, L, H2, rho_l, p0, gamma, wall_mass, stiffness,
+                             top="closed") -> np.ndarray:
+    """Angular eigenfrequencies (rad/s, ascending) of the undamped spring-wall
+    piston linearised about a rest state at p0 (no gravity): with the gas
+    stiffnesses k1 = gamma p0/H1 (between wall and liquid) and k2 = gamma p0/H2
+    (above the liquid; 0 for an open top), masses M = rho_l L and m,
+
+        M x'' = -k1 (x - s) - k2 x,     m s'' = k1 (x - s) - k s,
+
+    the roots of det(K - omega^2 diag(M, m)) = 0."""
+    k1 = gamma * p0 / _positive("H1", H1)
+    k2 = gamma * p0 / _positive("H2", H2) if _top(top) == "closed" else 0.0
+    M = float(rho_l) * _positive("L", L)
+    m = _positive("wall_mass", wall_mass)
+    K = np.array([[k1 + k2, -k1], [-k1, k1 + float(stiffness)]])
+    Minv_sqrt = np.diag([M ** -0.5, m ** -0.5])
+    lam = np.linalg.eigvalsh(Minv_sqrt @ K @ Minv_sqrt)
+    return np.sqrt(lam)
+
+
+@dataclass(frozen=True)
 class GasColumnReference:
     """Piston-model reference of the SPH 1D gas column (docs/METHOD.md §5, §8.1)."""
 

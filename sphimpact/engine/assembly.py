@@ -25,6 +25,7 @@ import numpy as np
 from sphimpact.engine.diagnostics import (INTERRUPTED, NON_FINITE, diagnostic_rows, n_record,
                                           record)
 from sphimpact.engine.integrator import INTEGRATORS, table_arrays
+from sphimpact.engine.neighbours import expire
 from sphimpact.engine.state import (StateLayout, control, empty_neighbour_list, primitives,
                                     workspace)
 from sphimpact.engine.stepper import (MODE_ADVANCE, MODE_DT, MODE_RHS, WL, WM, Params,
@@ -315,7 +316,7 @@ class Engine:
         entraps). The Verlet list, whose pair classes depend on the phases, is
         rebuilt at the next stage."""
         self.phase[np.isin(self.ws.order, ids)] = k
-        self.nl.x_build[:] = np.inf       # (an infinite displacement fails the Verlet check)
+        expire(self.nl)
 
     def final_void(self, y):
         """(min filling ratio, void-flagged particles, min filling ratio away

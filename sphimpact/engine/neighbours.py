@@ -133,6 +133,14 @@ def wall_pair_geometry(cij, c0, c1, x, h, xg, hg, gact, pi, pj, rr, ee, ff, k, d
 # Neighbour state: build and validity
 # ---------------------------------------------------------------------------
 
+def expire(nl) -> None:
+    """Make the Verlet list fail its next check (verlet_check), so that the
+    next stage rebuilds it: for a driver that changed what the list depends on
+    (particles relabelled into another phase, rows moved). The build positions
+    become infinite: an infinite displacement exceeds any skin."""
+    nl.x_build[:] = np.inf
+
+
 @njit(cache=True)
 def verlet_check(x, h, nl, drift):
     """(list still exact, h_min, h_max) for the stage positions x and lengths h;

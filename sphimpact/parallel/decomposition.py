@@ -49,7 +49,7 @@ import numpy as np
 
 from sphimpact.engine.assembly import DEGENERATE, Engine, snapshot_fields
 from sphimpact.engine.diagnostics import INTERRUPTED, NON_FINITE, n_record
-from sphimpact.engine.neighbours import cell_order
+from sphimpact.engine.neighbours import cell_order, expire
 from sphimpact.engine.stepper import (AT_DT, AT_STEP, DONE, MODE_ADVANCE, MODE_RHS, NEED_DT,
                                       NEED_HALO, NEED_RECORD, NEED_STATE)
 from sphimpact.physics.effects import effect
@@ -418,7 +418,7 @@ class DecomposedEngine:
         """engine/assembly.Engine.set_phase on this rank's owned and halo rows
         (every rank calls it with the same ids)."""
         self.eng.phase[np.isin(self.gid, ids)] = k
-        self.eng.nl.x_build[:] = np.inf   # (fails the Verlet check: a rebuild)
+        expire(self.eng.nl)
 
     def final_void(self, y):
         ok = True
