@@ -25,6 +25,8 @@ import numpy as np
 #: Colour maps: gauge pressure (diverging, one per phase), speed (one per phase).
 PRESSURE_CMAPS = {"liquid": "RdBu_r", "gas": "PuOr_r"}
 SPEED_CMAPS = {"liquid": "viridis", "gas": "magma"}
+#: Marker side over the particle's own side sqrt(volume) (marker_sizes).
+MARKER_SIDE = 1.5
 
 
 def load_snapshot(path, k: int) -> dict:
@@ -32,7 +34,8 @@ def load_snapshot(path, k: int) -> dict:
     from sphimpact.io.store import read_run
     ds = read_run(path, load=False)
     try:
-        out = {v: np.asarray(ds[v].values[k], dtype=float) for v in ("x", "y", "u", "v", "p")}
+        out = {v: np.asarray(ds[v].values[k], dtype=float)
+               for v in ("x", "y", "u", "v", "p", "volume")}
         out["phase"] = np.asarray(ds["phase"].values[k])
         out["phase_names"] = [str(n) for n in ds["phase_name"].values]
         out["t"] = float(ds["snapshot_time"].values[k])
@@ -54,8 +57,9 @@ def _mirrored(snap: dict, mirror_x: bool) -> dict:
     if not mirror_x:
         return snap
     out = dict(snap)
-    for v in ("y", "v", "p", "phase"):
-        out[v] = np.concatenate((snap[v], snap[v]))
+    for v in ("y", "v", "p", "phase", "volume"):
+        if v in snap:
+            out[v] = np.concatenate((snap[v], snap[v]))
     out["x"] = np.concatenate((snap["x"], -snap["x"]))
     out["u"] = np.concatenate((snap["u"], -snap["u"]))
     return out
@@ -91,11 +95,23 @@ def scales(snaps: list[dict], p0: float) -> dict:
     return out
 
 
-def draw(ax, snap: dict, p0: float, what: str, lim: dict, marker_size: float):
+def marker_sizes(snap: dict, points_per_m: float, dx: float) -> np.ndarray:
+    """Scatter marker areas (points^2), one per particle: a square of 1.5 times
+    the particle's own side sqrt(volume) (its initial spacing dx for a snapshot
+    without volumes), so that the particles tile the panel where the gas has
+    expanded, and the page shows no white gaps that are not holes (a shifted,
+    irregular arrangement needs the overlap: 1.15 left gaps)."""
+    side = np.sqrt(snap["volume"]) if "volume" in snap else np.full(snap["x"].size, dx)
+    return np.maximum(0.05, (MARKER_SIDE * side * points_per_m) ** 2)
+
+
+def draw(ax, snap: dict, p0: float, what: str, lim: dict, marker_size):
     """One panel: the particles of ``snap`` coloured by ``what`` ("pressure" or
-    "speed") on the per-phase scales ``lim``; returns the scatter artists by
-    phase and the interface contour ("interface")."""
+    "speed") on the per-phase scales ``lim``, markers of area ``marker_size``
+    (points^2: one value, or one per particle, see marker_sizes); returns the
+    scatter artists by phase and the interface contour ("interface")."""
     liquid = _liquid_mask(snap)
+    sizes = np.broadcast_to(np.asarray(marker_size, dtype=float), liquid.shape)
     art = {}
     for ph, sel in (("gas", ~liquid), ("liquid", liquid)):
         if not sel.any():
@@ -106,7 +122,7 @@ def draw(ax, snap: dict, p0: float, what: str, lim: dict, marker_size: float):
         else:
             vals, vmax = np.hypot(snap["u"][sel], snap["v"][sel]), lim[ph][1]
             kw = {"cmap": SPEED_CMAPS[ph], "vmin": 0.0, "vmax": vmax}
-        art[ph] = ax.scatter(snap["x"][sel], snap["y"][sel], c=vals, s=marker_size, marker="s",
+        art[ph] = ax.scatter(snap["x"][sel], snap["y"][sel], c=vals, s=sizes[sel], marker="s",
                              linewidths=0, rasterized=True, **kw)
     line = interface_line(ax, snap, liquid)
     if line is not None:
@@ -138,9 +154,10 @@ def field_figure(figs, name: str, snaps: list[dict], p0: float, box, dx: float, 
     fig = figs.figure(width, 2 * panel_h + 1.0)
     axs = fig.subplots(2, n, sharex=True, sharey=True, squeeze=False)
     lim = scales(snaps, p0)
-    ms = max(0.05, (1.1 * dx / (x1 - x0) * 2.6 * 72.0) ** 2)
+    ppm = 2.6 * 72.0 / (x1 - x0)        # points per metre of a panel
     arts = [{}, {}]
     for c, s in enumerate(snaps):
+        ms = marker_sizes(s, ppm, dx)
         for r, what in enumerate(("pressure", "speed")):
             ax = axs[r][c]
             arts[r] = draw(ax, s, p0, what, lim, ms) or arts[r]
@@ -173,10 +190,11 @@ def animation(figs, name: str, path, ks: list[int], p0: float, box, dx: float, m
     panel_w = 3.4
     fig = figs.figure(2 * panel_w + 1.4, panel_w * (y1 - y0) / (x1 - x0) + 0.8)
     axs = fig.subplots(1, 2, sharey=True)
-    ms = max(0.05, (1.1 * dx / (x1 - x0) * panel_w * 72.0) ** 2)
+    ppm = panel_w * 72.0 / (x1 - x0)
 
     def frame(i):
         arts = []
+        ms = marker_sizes(snaps[i], ppm, dx)
         for ax, what in zip(axs, ("pressure", "speed")):
             ax.clear()
             arts.append(draw(ax, snaps[i], p0, what, lim, ms))
@@ -229,4 +247,5 @@ def mirrored_snapshot(path, k: int, mirror_x: bool) -> dict:
 
 
 __all__ = ["field_figure", "animation", "frames_in", "nearest", "mirrored_snapshot",
-           "snapshot_times", "load_snapshot", "scales", "draw", "interface_line"]
+           "snapshot_times", "load_snapshot", "scales", "draw", "interface_line",
+           "marker_sizes"]

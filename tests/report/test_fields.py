@@ -73,3 +73,19 @@ def test_figure_and_animation_files(run_file, tmp_path):
     assert 'src="f/anim.gif"' in html and gif.is_file()
     with Image.open(gif) as im:
         assert im.n_frames == len(ks)
+
+
+def test_markers_follow_each_particle_volume(run_file):
+    """A marker is a square MARKER_SIDE times the particle's own side sqrt(omega) (points
+    at the panel's scale), so expanded gas particles get bigger squares and the
+    tiling has no gaps; the mirror image keeps the sizes."""
+    s = fields.mirrored_snapshot(run_file, 2, True)
+    ppm = 10.0
+    ms = fields.marker_sizes(s, ppm, 0.25)
+    assert ms.shape == s["x"].shape
+    np.testing.assert_allclose(ms, np.maximum(0.05, (fields.MARKER_SIDE * np.sqrt(s["volume"]) * ppm) ** 2),
+                               rtol=1e-14)
+    n = ms.size // 2
+    assert np.array_equal(ms[:n], ms[n:])
+    no_volume = {k: v for k, v in s.items() if k != "volume"}
+    assert np.all(fields.marker_sizes(no_volume, ppm, 0.25) == (fields.MARKER_SIDE * 0.25 * ppm) ** 2)
