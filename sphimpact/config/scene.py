@@ -101,7 +101,7 @@ _PHASE_SPECS: dict[str, Spec] = {
     "gamma": Num("", lambda v: v > 1, "must be > 1 (polytropic exponent)"),
     "p_ref": positive("reference pressure", "Pa"),
     # the cavitation effect (physics/eos.py, docs/METHOD.md §3.6); below the rest
-    # pressure (checked with the resolved p_ref, cases/setup.resolved_phases)
+    # pressure (checked by the effect, physics/effects._check_cavitation)
     "p_cavitation": Num("Pa", lambda v: v >= 0,
                         "must be an absolute pressure >= 0 Pa (e.g. 2339 Pa, water's vapour "
                         "pressure at 20 C)"),

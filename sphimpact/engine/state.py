@@ -203,7 +203,8 @@ def workspace(d, n, n_stages, n_col, n_phase, n_probe, effects, n_threads, prim=
     base = prim + (np.empty((n_stages, nr, n)), np.empty((nr, n)), np.empty(max(n_col, 0)),
                    np.zeros(n_probe if partial_probes else 0), np.empty(n), np.empty(n),
                    np.zeros(n, np.int8), np.full(1, np.nan), np.full(1, np.nan),
-                   np.full(1, np.nan), np.zeros(n_phase), np.zeros((nt, nr, n)), np.arange(n, dtype=np.int64))
+                   np.full(1, np.nan), np.zeros(n_phase), np.zeros((nt, nr, n)),
+                   np.arange(n, dtype=np.int64))
     active = set(effects)
     extra = []
     for name, arr in _EFFECT_ARRAYS:
