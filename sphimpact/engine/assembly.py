@@ -28,7 +28,7 @@ from sphimpact.engine.integrator import INTEGRATORS, table_arrays
 from sphimpact.engine.neighbours import expire
 from sphimpact.engine.state import (StateLayout, control, empty_neighbour_list, primitives,
                                     workspace)
-from sphimpact.engine.stepper import (MODE_ADVANCE, MODE_DT, MODE_RHS, WL, WM, Params,
+from sphimpact.engine.stepper import (MODE_ADVANCE, MODE_DT, MODE_RHS, SW, WL, WM, Params,
                                       Switches, stepper)
 from sphimpact.errors import InputError
 from sphimpact.jit import dim_tag
@@ -37,6 +37,8 @@ from sphimpact.physics.effects import (EFFECTS, KEY_PATHS, effect, key_index, ke
 from sphimpact.physics.eos import PMIN
 from sphimpact.physics.fluxes import RIEMANN_SOLVERS, same_phase_variant
 from sphimpact.physics.muscl import LIMITERS
+from sphimpact.physics.spring_wall import (engine_spring, probes_with_spring, record_spring,
+                                           spring_axis, spring_block, walls_with_spring)
 from sphimpact.physics.wall_motion import (domain_measure, engine_motion, probes_at,
                                            record_motion, wall_motion_block)
 
@@ -60,6 +62,9 @@ def active_effects(scene, setup) -> list[str]:
     if "wall_motion" in active and "walls" not in active:
         raise InputError("wall_motion.law", "a moving wall needs the walls effect: remove "
                                             "'walls' from effects.disable or set law = \"none\"")
+    if "spring_wall" in active and "walls" not in active:
+        raise InputError("wall.name", "a spring-mounted wall needs the walls effect: remove "
+                                      "'walls' from effects.disable or the [wall] table")
     return active
 
 
@@ -120,13 +125,16 @@ class Engine:
         walls = np.ascontiguousarray(walls, dtype=float)
         motion, lo, hi = engine_motion(scene, setup, "wall_motion" in self.effects, walls,
                                        probe_pts, setup.domain_lo, setup.domain_hi)
+        spring, lo, hi = engine_spring(scene, setup, "spring_wall" in self.effects, walls,
+                                       probe_pts, len(rk_b), lo, hi)
         eos = np.array(setup.eos, dtype=float)
         if "cavitation" not in self.effects:
             eos[:, PMIN] = -np.inf      # the floor is inert (physics/eos.py)
         self.params = Params(self.cfl, self.grav, self.eta, self.shift, rk_a, rk_b, eos,
                              walls, gvec,
                              probe_pts, iprobe, lo, hi, 1, self.rows, dim_tag(d),
-                             np.array(key_values(scene), dtype=float), effect_rows, motion)
+                             np.array(key_values(scene), dtype=float), effect_rows, motion,
+                             spring)
         self.kernel = stepper(self.switches)   # compiled on first use (or loaded from cache)
         self.n_pairs = 0
         self._nody = np.zeros((self.layout.n_rows, 0))
@@ -213,6 +221,10 @@ class Engine:
         if self.switches.wall_motion:
             probes_at(p.motion, p.probe_pts, p.walls, self.t)
             pts = p.motion.probes_now
+        if self.switches.spring_wall:
+            walls_with_spring(p.spring, p.walls, p.spring.y)
+            probes_with_spring(p.spring, p.probe_pts, p.walls)
+            pts = p.spring.probes_now
         out = record(y, n, self.phase, p.eos, self.ws.rho, self.ws.p, self.ws.h, self.grav,
                      pts, p.iprobe, p.lo, p.hi, col, pden)
         # the effects' columns, when col holds them (rows probe .. fill - 1)
@@ -220,11 +232,20 @@ class Engine:
             col[p.effect_rows[WL] - self.rows.probe] = 0.0
         if self.switches.wall_motion and col.shape[0] > p.effect_rows[WM] + 1 - self.rows.probe:
             record_motion(p.motion, self.t, col, p.effect_rows[WM] - self.rows.probe)
+        if self.switches.spring_wall and col.shape[0] > p.effect_rows[SW] + 4 - self.rows.probe:
+            record_spring(p.spring, col, p.effect_rows[SW] - self.rows.probe)
         return out
 
-    def domain_measure(self, times):
-        """Length/area/volume of the fluid domain at ``times`` (the moving
-        wall displaced): the reference of the void fraction."""
+    def domain_measure(self, times, buf=None):
+        """Length/area/volume of the fluid domain at ``times`` (the moving or
+        spring-mounted wall displaced; the latter's displacement is read from
+        the diagnostics buffer ``buf``, one column per time): the reference of
+        the void fraction."""
+        if self.switches.spring_wall and buf is not None:
+            _, axis = spring_axis(self.setup, key_value(self.scene, "wall.name"))
+            extent = float(self.setup.domain_hi[axis] - self.setup.domain_lo[axis])
+            s = buf[self.params.effect_rows[SW]]
+            return self.setup.domain_measure * (extent - s) / extent
         return domain_measure(self.scene, self.setup, times)
 
     # -- the driver's interface -------------------------------------------------
@@ -353,7 +374,8 @@ def evaluate_rhs(y, phase, eos, walls, gvec, eta, sw: Switches, shift=2.0, compi
                  np.full(d, -np.inf), np.full(d, np.inf), numba.get_num_threads(), rows,
                  dim_tag(d), key_array, np.full(len(EFFECTS), -1, np.int64),
                  wall_motion_block(np.ascontiguousarray(walls, dtype=float), np.zeros((0, d)),
-                                   None, None))
+                                   None, None),
+                 spring_block(np.ascontiguousarray(walls, dtype=float), np.zeros((0, d)), 1))
     kernel = stepper(sw) if compiled else stepper(sw).py_func
     dy = np.empty_like(y)
     ctl = control(0.0, n)

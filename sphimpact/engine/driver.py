@@ -149,7 +149,7 @@ def _result(scene, setup, engine, buf, snaps, snap_t, nstep, wall, compile_time,
     volume = buf[rows.volume:rows.volume + nph].copy()
     with np.errstate(invalid="ignore", divide="ignore"):
         pressure = buf[rows.pvol:rows.pvol + nph] / volume
-        measure = engine.domain_measure(buf[rows.t])
+        measure = engine.domain_measure(buf[rows.t], buf)
         void = (1.0 - volume.sum(axis=0) / measure if np.all(np.isfinite(measure))
                 else np.full(volume.shape[1], np.nan))
     result = RunResult(

@@ -11,7 +11,8 @@ One stage, out = L(ys), effect by effect (physics/effects.py):
     1. primitives rho, u, p, c, h of ys (engine/state.py)
     2. [rebuild the Verlet list when it may have become incomplete] (engine/neighbours.py)
        [walls] mirror ghosts (physics/walls.py), [wall_motion] through the wall
-       table at the stage time (physics/wall_motion.py)
+       table at the stage time (physics/wall_motion.py), [spring_wall] at the
+       wall's stage state (physics/spring_wall.py)
        pair geometry r, e, F of the listed pairs inside the support
     3. the kernel-sum filling ratio and the void flags at the first stage of a step
        (physics/shifting.py)
@@ -21,6 +22,8 @@ One stage, out = L(ys), effect by effect (physics/effects.py):
        [renormalization] correction matrices B_i and A_ij (physics/renormalisation.py)
     5. pair loops (physics/fluxes.py): same phase; [interface] two phases; [walls] ghosts
     6. [gravity] body force m g (physics/gravity.py)
+    7. [spring_wall] the wall's stage derivative under the force of step 5's
+       wall pairs (physics/spring_wall.py); its state is stepped with y's
 
 Effects on demand: :func:`stepper` builds the stepper of one switch set
 (``Switches``, one field per registered effect plus the scheme's
@@ -85,6 +88,8 @@ from sphimpact.physics.renormalisation import (invert_moments, moments_fluid, mo
                                                pair_vectors_wall)
 from sphimpact.physics.shifting import (kernel_sums, phase_speed_max, shifting_finish,
                                         shifting_gradient_same)
+from sphimpact.physics.spring_wall import (probes_with_spring, record_spring, spring_derivative,
+                                           spring_time_step, walls_with_spring)
 from sphimpact.physics.wall_motion import probes_at, record_motion, walls_at
 from sphimpact.physics.walls import (ghost_list, ghost_positions, reflect_at_walls,
                                      update_ghosts, wall_standoff)
@@ -95,6 +100,7 @@ KREFLECT = key_index("numerics.wall_reflection")   # their values in par.keys
 KSTANDOFF = key_index("numerics.wall_standoff")
 WL = effect_index("walls")          # their rows in par.effect_rows
 WM = effect_index("wall_motion")
+SW = effect_index("spring_wall")
 
 # Where a step is (ctl.at), and what the stepper returns (its first value).
 AT_STEP, AT_DT, AT_STAGE, AT_STAGE_READY, AT_UPDATE, AT_RECORD = range(6)
@@ -110,10 +116,12 @@ Switches = namedtuple("Switches", list(SWITCH_NAMES) + ["same_variant", "riemann
 #: ``effect_rows``: per registered effect, the row of its first diagnostics
 #: column (-1: none), the ``col`` index being that minus rows.probe.
 #: ``motion``: the moving walls (physics/wall_motion.WallMotion; empty without
-#: the wall_motion effect), ``walls`` being the wall table at rest.
+#: the wall_motion effect), ``walls`` being the wall table at rest; ``spring``:
+#: the spring-mounted wall and its state (physics/spring_wall.SpringWall; empty
+#: without the spring_wall effect).
 Params = namedtuple("Params", ["cfl", "grav", "eta", "shift", "rk_a", "rk_b", "eos", "walls",
                                "gvec", "probe_pts", "iprobe", "lo", "hi", "nthr", "rows", "dtag",
-                               "keys", "effect_rows", "motion"])
+                               "keys", "effect_rows", "motion", "spring"])
 
 
 def switches_tag(sw: Switches) -> str:
@@ -132,6 +140,7 @@ def stepper(sw: Switches):
     RENORM = int(sw.renormalization)
     SHIFTING = int(sw.shifting)
     WALL_MOTION = int(sw.wall_motion)
+    SPRING = int(sw.spring_wall)
     SAME = int(sw.same_variant)
     RIEMANN = int(sw.riemann)
 
@@ -180,6 +189,8 @@ def stepper(sw: Switches):
                     dt, hmin = acoustic_time_step(h, c, u, u, par.cfl, n_own)
                 if GRAVITY:
                     dt = time_step_limit(dt, hmin, par.grav)
+                if SPRING:
+                    dt = spring_time_step(dt, par.spring, par.walls, y[:d], rho, c, h, n_own)
                 if mode == MODE_DT:
                     ctl.dt[0] = dt
                     return DONE, nl
@@ -220,6 +231,15 @@ def stepper(sw: Switches):
                             tau += par.rk_a[s, q] * dt
                     drift = walls_at(par.motion, par.walls, tau)
                     walls = par.motion.walls_now
+                if SPRING:
+                    # the wall table at the wall's stage state
+                    ysw = par.spring.y
+                    if s > 0:
+                        stage_state(par.spring.y, par.spring.ks, par.rk_a, s, dt,
+                                    par.spring.ystage)
+                        ysw = par.spring.ystage
+                    drift = walls_with_spring(par.spring, par.walls, ysw)
+                    walls = par.spring.walls_now
                 valid, hmin, hmax = verlet_check(x, h, nl, drift)
                 if not valid:
                     if s == 0 and mode == MODE_ADVANCE and not sync and x.shape[1] > 1:
@@ -238,6 +258,8 @@ def stepper(sw: Switches):
                     xg = ghost_positions(x, walls, gsrc, gw)
                     if WALL_MOTION:
                         par.motion.walls_build[:] = walls
+                    if SPRING:
+                        par.spring.walls_build[:] = walls
                     ncand = nl.cand.shape[1]
                     nl = build_neighbour_list(x, h, phase, gsrc, gw, xg, skin,
                                               ncand + ncand // 4, nl.builds[0] + 1)
@@ -361,30 +383,48 @@ def stepper(sw: Switches):
                     if GRAVITY and RIEMANN == ACOUSTIC:
                         F.iface_ac_g(k_w, k_m, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                      phase, omega, rho, u, p, c, v0, phase, eos, par.gvec,
-                                     domega, dq, dtag)
+                                     domega, dq, nl.g_walls, -1, par.spring.force, dtag)
                     elif GRAVITY:
                         F.iface_ex_g(k_w, k_m, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                      phase, omega, rho, u, p, c, v0, phase, eos, par.gvec,
-                                     domega, dq, dtag)
+                                     domega, dq, nl.g_walls, -1, par.spring.force, dtag)
                     elif RIEMANN == ACOUSTIC:
                         F.iface_ac(k_w, k_m, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                    phase, omega, rho, u, p, c, v0, phase, eos, par.gvec,
-                                   domega, dq, dtag)
+                                   domega, dq, nl.g_walls, -1, par.spring.force, dtag)
                     else:
                         F.iface_ex(k_w, k_m, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                    phase, omega, rho, u, p, c, v0, phase, eos, par.gvec,
-                                   domega, dq, dtag)
-                if WALLS:
+                                   domega, dq, nl.g_walls, -1, par.spring.force, dtag)
+                if WALLS and SPRING:
+                    # [spring_wall] the wall loop also sums the fluid's force on the wall
+                    fsum = par.spring.force
+                    fsum.fill(0.0)
+                    if GRAVITY:
+                        F.wall_ac_g_f(k_s, k_w, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
+                                      phase, nl.g_omega, nl.g_rho, nl.g_u, nl.g_p, nl.g_c,
+                                      nl.g_v0, nl.g_phase, eos, par.gvec, domega, dq, nl.g_walls,
+                                      par.spring.row[0], fsum, dtag)
+                    else:
+                        F.wall_ac_f(k_s, k_w, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
+                                    phase, nl.g_omega, nl.g_rho, nl.g_u, nl.g_p, nl.g_c,
+                                    nl.g_v0, nl.g_phase, eos, par.gvec, domega, dq, nl.g_walls,
+                                    par.spring.row[0], fsum, dtag)
+                elif WALLS:
                     if GRAVITY:
                         F.wall_ac_g(k_s, k_w, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                     phase, nl.g_omega, nl.g_rho, nl.g_u, nl.g_p, nl.g_c,
-                                    nl.g_v0, nl.g_phase, eos, par.gvec, domega, dq, dtag)
+                                    nl.g_v0, nl.g_phase, eos, par.gvec, domega, dq, nl.g_walls,
+                                    -1, par.spring.force, dtag)
                     else:
                         F.wall_ac(k_s, k_w, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                   phase, nl.g_omega, nl.g_rho, nl.g_u, nl.g_p, nl.g_c,
-                                  nl.g_v0, nl.g_phase, eos, par.gvec, domega, dq, dtag)
+                                  nl.g_v0, nl.g_phase, eos, par.gvec, domega, dq, nl.g_walls,
+                                  -1, par.spring.force, dtag)
                 if GRAVITY:
                     body_force(m, par.gvec, dq)
+                if SPRING:
+                    spring_derivative(par.spring, par.walls, ysw, par.spring.ks[s])
                 # ---------------- end of the stage ----------------
                 s += 1
                 at = AT_STAGE if s < nstage else AT_UPDATE
@@ -392,6 +432,8 @@ def stepper(sw: Switches):
                 break
             if at == AT_UPDATE:
                 rk_update(y, ks, par.rk_b, dt)
+                if SPRING:
+                    rk_update(par.spring.y, par.spring.ks, par.rk_b, dt)
                 t += dt
                 nstep += 1
                 if WALLS and par.keys[KREFLECT] > 0.5:
@@ -401,6 +443,9 @@ def stepper(sw: Switches):
                     if WALL_MOTION:
                         walls_at(par.motion, par.walls, t)
                         walls = par.motion.walls_now
+                    if SPRING:
+                        walls_with_spring(par.spring, par.walls, par.spring.y)
+                        walls = par.spring.walls_now
                     xe, _, me, qe = particle_fields(y, d)
                     ws.reflections[0] += reflect_at_walls(xe, me, qe, n_own, walls)
                 at = AT_RECORD
@@ -413,6 +458,10 @@ def stepper(sw: Switches):
                 if WALL_MOTION:         # probes on a moving wall move with it
                     probes_at(par.motion, par.probe_pts, par.walls, t)
                     pts = par.motion.probes_now
+                if SPRING:              # probes on the spring wall move with it
+                    walls_with_spring(par.spring, par.walls, par.spring.y)
+                    probes_with_spring(par.spring, par.probe_pts, par.walls)
+                    pts = par.spring.probes_now
                 status, bad = record(y, n_own, phase, eos, rho, p, h, par.grav, pts,
                                      par.iprobe, par.lo, par.hi, ws.col, ws.pden)
                 if WALLS:
@@ -420,6 +469,8 @@ def stepper(sw: Switches):
                     ws.reflections[0] = 0.0
                 if WALL_MOTION:
                     record_motion(par.motion, t, ws.col, par.effect_rows[WM] - rows.probe)
+                if SPRING:
+                    record_spring(par.spring, ws.col, par.effect_rows[SW] - rows.probe)
                 at = AT_STEP
                 if sync:
                     need = NEED_RECORD      # the all-rank probes, diagnostics and health

@@ -52,6 +52,7 @@ from sphimpact.engine.diagnostics import INTERRUPTED, NON_FINITE, n_record
 from sphimpact.engine.neighbours import cell_order, expire
 from sphimpact.engine.stepper import (AT_DT, AT_STEP, DONE, MODE_ADVANCE, MODE_RHS, NEED_DT,
                                       NEED_HALO, NEED_RECORD, NEED_STATE)
+from sphimpact.errors import InputError
 from sphimpact.physics.effects import effect
 from sphimpact.physics.kernels import SUPPORT
 from sphimpact.physics.shifting import phase_speed_max
@@ -133,6 +134,11 @@ class DecomposedEngine:
         self.size = comm.Get_size()
         self.is_root = self.rank == 0
         self.eng = eng = Engine(scene, setup, allocate=False, sync=True)
+        if "spring_wall" in eng.effects:
+            # the wall's force is a sum over every rank's wall pairs at every
+            # stage: a reduction the sync points do not have yet
+            raise InputError("wall.name", "a spring-mounted wall runs on one process only: "
+                                          "run the scene without mpiexec (or with 1 rank)")
         self.setup = setup
         self.d = eng.d
         self.rows = eng.rows
@@ -269,8 +275,8 @@ class DecomposedEngine:
                 self.comm.allreduce(float(self.eng.ws.fillbulk[0]), MPI.MIN))
 
     # ---------------- the driver's interface ----------------
-    def domain_measure(self, times):
-        return self.eng.domain_measure(times)
+    def domain_measure(self, times, buf=None):
+        return self.eng.domain_measure(times, buf)
 
     @property
     def t(self):

@@ -137,6 +137,31 @@ def _check_wall_motion(case, data: dict) -> None:
                                                    f"the scene puts it; got {s[0]!r})")
 
 
+#: The keys of a spring-mounted wall (physics/spring_wall.py); the others default.
+_SPRING_REQUIRED = ("name", "mass", "stiffness")
+
+
+def _check_spring_wall(case, data: dict) -> None:
+    """A spring-mounted wall names one of the scene's walls, has its mass and
+    stiffness, and is not also a prescribed moving wall."""
+    sw = data.get("wall", {})
+    if not sw:
+        return
+    names = case.wall_names(data)
+    for k in _SPRING_REQUIRED:
+        if k not in sw:
+            hint = (f"name the spring-mounted wall, one of {', '.join(names)}" if k == "name"
+                    else "a spring-mounted wall needs wall.name, wall.mass and wall.stiffness")
+            raise err(f"wall.{k}", f"missing: {hint}" if names else
+                      "this scene has no walls to mount on a spring; remove the [wall] table")
+    if sw["name"] not in names:
+        raise err("wall.name", f"unknown wall {sw['name']!r} for kind {case.kind!r}; "
+                               f"its walls: {', '.join(names) or 'none'}")
+    if data.get("wall_motion", {}).get("law", "none") != "none":
+        raise err("wall.name", "a scene has either a prescribed moving wall (wall_motion) or a "
+                               "spring-mounted wall ([wall]), not both: remove one")
+
+
 def _check_standoff(case, data: dict) -> None:
     """The wall standoff is a correction of the shifted transport velocity."""
     num = data.get("numerics", {})
@@ -270,6 +295,36 @@ EFFECTS: tuple[Effect, ...] = (
                  Column("wall_velocity", "m s-1", "velocity of the moving wall along its "
                         "inward normal", reduce="max")),
         check=_check_wall_motion,
+    ),
+    Effect(
+        "spring_wall",
+        "a rigid wall on a spring and a damper, moved by the fluid's wall force: its state "
+        "integrated in the RK stages, ghosts carry its velocity, probes on it move with it "
+        "(physics/spring_wall.py)",
+        implied=lambda scene: bool(scene.data.get("wall")),
+        keys=(Key("wall.name", WallRef(), ""),
+              Key("wall.mass", Num("kg/m^2", lambda v: v > 0,
+                                   "must be a positive mass per wall area in kg/m^2"), 1.0),
+              Key("wall.stiffness", Num("Pa/m", lambda v: v >= 0,
+                                        "must be >= 0 Pa/m (spring force per area and "
+                                        "displacement)"), 0.0),
+              Key("wall.damping", Num("Pa s/m", lambda v: v >= 0,
+                                      "must be >= 0 Pa s/m (damper force per area and "
+                                      "velocity)"), 0.0),
+              Key("wall.back_pressure", Num("Pa", lambda v: v >= 0,
+                                            "must be an absolute pressure >= 0 Pa (behind the "
+                                            "wall; default: the scene's p0)"), float("nan"))),
+        columns=(Column("spring_displacement", "m", "displacement of the spring-mounted wall "
+                        "along its inward normal", reduce="max"),
+                 Column("spring_velocity", "m s-1", "velocity of the spring-mounted wall along "
+                        "its inward normal", reduce="max"),
+                 Column("spring_pressure", "Pa", "fluid pressure on the spring-mounted wall "
+                        "(normal wall-pair force per area, last stage)", reduce="max"),
+                 Column("spring_dissipated", "J m-2", "energy dissipated by the wall's damper "
+                        "per unit wall area", reduce="max"),
+                 Column("spring_work", "J m-2", "work of the fluid on the spring-mounted wall "
+                        "per unit wall area", reduce="max")),
+        check=_check_spring_wall,
     ),
     Effect(
         "cavitation",

@@ -196,14 +196,19 @@ def same_phase_loop(muscl: bool, limiter: int, riemann: int, hydrostatic: bool):
 
 
 @lru_cache(maxsize=None)
-def contact_loop(riemann: int, hydrostatic: bool, wall: bool):
+def contact_loop(riemann: int, hydrostatic: bool, wall: bool, force: bool = False):
     """Serial loop over contact pairs: two phases (Leduc et al. 2009) or a wall
     ghost. First-order states (carried to the pair midpoint along the
     hydrostatic gradient when ``hydrostatic``), contact-moving interface, no
-    mass flux. For a wall pair only the fluid particle i is updated."""
+    mass flux. For a wall pair only the fluid particle i is updated; with
+    ``force``, the reaction of the pairs whose ghost mirrors in wall ``frow``
+    (gwalls: the ghosts' mirror walls) is summed into fsum (d,): the fluid's
+    force on that wall (physics/spring_wall.py). Without it gwalls, frow and
+    fsum are not read."""
 
     def loop(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee,
-             omegar, rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, dtag):
+             omegar, rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, fsum,
+             dtag):
         d = dtag.ndim   # dtag: an array of ndim d, so that d is a compile-time constant
         for k in range(k0, k1):
             i = pi[k]
@@ -237,11 +242,18 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool):
             w = omegae[i] * omegar[j]
             vi = 0.0  # (u* e - v0_i).A
             vj = 0.0
+            on = False
+            if force:   # the ghost mirrors in the spring-mounted wall
+                for sm in range(gwalls.shape[1]):
+                    if gwalls[j, sm] == frow:
+                        on = True
             for a in range(d):
                 fq = 2.0 * w * ps * av[a, k]
                 dq[a, i] -= fq
                 if not wall:
                     dq[a, j] += fq
+                if force and on:
+                    fsum[a] += fq
                 vi += (us * ee[a, k] - v0e[a, i]) * av[a, k]
                 if not wall:
                     vj += (us * ee[a, k] - v0r[a, j]) * av[a, k]
@@ -250,7 +262,7 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool):
                 domega[j] -= 2.0 * w * vj
 
     tag = ("wall_" if wall else "iface_") + ("ac" if riemann == ACOUSTIC else "ex") + (
-        "_g" if hydrostatic else "")
+        "_g" if hydrostatic else "") + ("_f" if force else "")
     return variant(loop, tag)
 
 
@@ -266,7 +278,8 @@ def same_phase_tag(muscl: bool, limiter: int, riemann: int, hydrostatic: bool) -
 # pair). Suffixes: fo/mm/vl first order / MUSCL minmod / MUSCL van Leer;
 # ac/ex acoustic / exact Riemann solver; g hydrostatic (gravity) states.
 # Arguments: (k0, k1, pair arrays pi, pj, r, e, A, fluid state omega, rho, u,
-# p, c, v0, phase, [contact loops: the state of j: fluid or ghost], eos, ...).
+# p, c, v0, phase, [contact loops: the state of j: fluid or ghost], eos, ...);
+# f: a wall loop that also sums the force on the spring-mounted wall.
 same_fo_ac = same_phase_loop(False, 0, ACOUSTIC, False)
 same_fo_ex = same_phase_loop(False, 0, EXACT, False)
 same_fo_ac_g = same_phase_loop(False, 0, ACOUSTIC, True)
@@ -281,6 +294,8 @@ iface_ac_g = contact_loop(ACOUSTIC, True, False)
 iface_ex_g = contact_loop(EXACT, True, False)
 wall_ac = contact_loop(ACOUSTIC, False, True)
 wall_ac_g = contact_loop(ACOUSTIC, True, True)
+wall_ac_f = contact_loop(ACOUSTIC, False, True, True)      # f: the force on a spring wall
+wall_ac_g_f = contact_loop(ACOUSTIC, True, True, True)
 
 
 @njit(cache=True)

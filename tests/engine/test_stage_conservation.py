@@ -60,7 +60,7 @@ SCHEME_IDS = [f"{'ren' if r else 'plain'}-{['fo', 'mm', 'vl'][m * (1 + l)]}-"
 def switches(ren, mus, lim, rie, walls=False, interface=True):
     """The stepper's switch set of a scheme (no gravity, no shifting)."""
     return Switches(gravity=0, walls=int(walls), interface=int(interface), muscl=int(mus),
-                    renormalization=int(ren), shifting=0, wall_motion=0,
+                    renormalization=int(ren), shifting=0, wall_motion=0, spring_wall=0,
                     same_variant=same_phase_variant(bool(mus), lim, rie, False), riemann=rie)
 
 
@@ -272,7 +272,7 @@ def test_wall_standoff_slows_the_approach_and_keeps_conservation(d):
         first = nrm @ (y[:d] - pt[:, None]) < DX
         y[d + 2:, first] = y[d + 1, first] * (uw - 2.0 * nrm)[:, None]
     sw = Switches(gravity=0, walls=1, interface=1, muscl=1, renormalization=1, shifting=1,
-                  wall_motion=0, same_variant=same_phase_variant(True, VANLEER, ACOUSTIC, False),
+                  wall_motion=0, spring_wall=0, same_variant=same_phase_variant(True, VANLEER, ACOUSTIC, False),
                   riemann=ACOUSTIC)
     f = 0.9       # (the first rows start 0.3-0.7 dx from the walls: all inside f dx)
     dy0, _ = evaluate_rhs(y, phase, EOS, walls, np.zeros(d), ETA, sw)

@@ -39,7 +39,7 @@ def tables():
 
 def sw(mus=False, rie=ACOUSTIC, walls=False, ren=False):
     return Switches(gravity=0, walls=int(walls), interface=1, muscl=int(mus),
-                    renormalization=int(ren), shifting=0, wall_motion=0,
+                    renormalization=int(ren), shifting=0, wall_motion=0, spring_wall=0,
                     same_variant=same_phase_variant(mus, 1, rie, False), riemann=rie)
 
 
