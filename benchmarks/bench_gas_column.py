@@ -7,7 +7,8 @@ Prints, with the JIT compile time apart from the run:
   * warm run: wall time of R1 to t = 1.5 s (target < 5 s), steps,
     particle-steps/s, pair evaluations/s over the whole step (all passes),
     peak resident memory;
-  * cost of each effect: time per step with the effect on and off.
+  * cost of each effect: time per step with the effect on and off (and a
+    spring-mounted bottom wall, 100 kg/m^2 on 1e6 Pa/m, against the fixed one).
 
     python benchmarks/bench_gas_column.py [--skip-cold]
 """
@@ -95,6 +96,13 @@ def main():
         t_off, _ = rhs_time("gas_column_1d", [f"effects.disable=[\"{effect}\"]"])
         print(f"  {'R1 without ' + effect:<30} {t_off * 1e6:8.1f} us/RHS  "
               f"(the effect costs {100 * (t_all - t_off) / t_all:+.0f} % of an evaluation)")
+    spring = ["wall.name=bottom", "wall.mass=100", "wall.stiffness=1e6"]
+    t_sp, _ = rhs_time("gas_column_1d", spring)
+    print(f"  {'R1 on a spring-mounted wall':<30} {t_sp * 1e6:8.1f} us/RHS  "
+          f"(spring_wall costs {100 * (t_sp - t_all) / t_all:+.0f} % of an evaluation)")
+    r_sp, _ = timed_run(spring)
+    print(f"  R1 on a spring-mounted wall, whole run: {r_sp.wall_time_s:.2f} s wall to t = 1.5 s, "
+          f"{r_sp.n_steps} steps (fixed wall: {r.wall_time_s:.2f} s, {r.n_steps} steps)")
     ov = ["numerics.dx=0.002"]
     t_w, eff = rhs_time("shock_tube_1d", ov)
     t_nw, _ = rhs_time("shock_tube_1d", ov + ["geometry.walls=false"])
