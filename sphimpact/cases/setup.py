@@ -41,12 +41,17 @@ class Setup:
     interface_probes: list = field(default_factory=list)
     # names of the walls, one per row of ``walls`` (Case.wall_names)
     wall_names: list = field(default_factory=list)
+    # False: the fluid does not fill the box (a free surface, docs/METHOD.md §3.8)
+    fills_domain: bool = True
 
     @property
     def domain_measure(self) -> float:
         """Length (1D), area (2D) or volume (3D) of the box [domain_lo, domain_hi]
-        the particles fill (inf for an open domain): the void fraction is
-        1 - (sum of particle volumes) / this."""
+        the particles fill (inf for an open domain, or one with a free surface:
+        no volume balance): the void fraction is 1 - (sum of particle volumes)
+        / this."""
+        if not self.fills_domain:
+            return float("inf")
         return float(np.prod(np.asarray(self.domain_hi) - np.asarray(self.domain_lo)))
 
     @property

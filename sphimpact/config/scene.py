@@ -99,7 +99,10 @@ _PHASE_SPECS: dict[str, Spec] = {
     "rho0": positive("reference density", "kg/m^3"),
     "c0": positive("reference sound speed", "m/s"),
     "gamma": Num("", lambda v: v > 1, "must be > 1 (polytropic exponent)"),
-    "p_ref": positive("reference pressure", "Pa"),
+    # 0: gauge pressures, zero at a free surface (liquid-only scenes, docs/METHOD.md §3.8)
+    "p_ref": Num("Pa", lambda v: v >= 0,
+                 "must be a reference pressure >= 0 Pa (0: gauge pressures, for a liquid "
+                 "with a free surface)"),
     # the cavitation effect (physics/eos.py, docs/METHOD.md §3.6); below the rest
     # pressure (checked by the effect, physics/effects._check_cavitation)
     "p_cavitation": Num("Pa", lambda v: v >= 0,

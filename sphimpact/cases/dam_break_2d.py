@@ -1,0 +1,171 @@
+"""2D dam break, liquid only (docs/METHOD.md §8.7): a water column of width
+``geometry.column_width`` and height ``geometry.column_height`` against the
+left wall of a closed tank (``tank_length`` x ``tank_height``), at rest in
+hydrostatic equilibrium at t = 0, collapses under gravity; its surge runs
+along the floor and hits the far wall. No gas: the free surface is at the
+ambient pressure, and pressures are gauge (the liquid's p_ref = 0).
+
+Defaults: H = 0.3 m, column 2H wide, tank 5.366 H long (the geometry of
+Colagrossi & Landrini 2003 and of Buchner's 2002 pressure measurements, probe
+on the far wall 0.2 H above the floor). The column of width a and height 2a of
+Martin & Moyce (1952) and Koshizuka & Oka (1996) is ``campaigns/dam_break.toml``'s
+second case. Published data: ``sphimpact/validation/dam_break_2d/``.
+
+x horizontal from the left wall, y up. Probes: far-wall pressure at
+``geometry.probe_height``, floor pressure at the left wall's foot.
+"""
+from __future__ import annotations
+
+import math
+
+from sphimpact.cases.base import Case
+from sphimpact.config.specs import LENGTH, err
+
+GEOMETRY = ("column_width", "column_height", "tank_length", "tank_height", "probe_height")
+
+
+def build_free_surface_tank(scene, width, height, length, tank_height, probes):
+    """The Setup of a liquid-only tank: a hydrostatic water block [0, width] x
+    [0, height] on a dx lattice in the closed tank [0, length] x [0,
+    tank_height], walls left, right, floor, roof; ``probes``: (name, point,
+    inward normal) on the walls. Pressures are gauge: p = rho g (height - y)
+    with the EOS's p_ref = 0 at the free surface."""
+    import numpy as np
+
+    from sphimpact.cases.setup import Probe, Setup, builder_inputs, densities, lattice, pack_state
+    _, dx, grav, _, table = builder_inputs(scene)
+    x = lattice((0.0, 0.0), (width, height), dx)
+    phase = np.zeros(x.shape[1], np.int64)
+    p = _hydrostatic(x[1], height, table, grav)
+    rho = densities(table, phase, p)
+    omega = np.full(x.shape[1], dx * dx)
+    e0, e1 = np.array([1.0, 0.0]), np.array([0.0, 1.0])
+    zero = np.zeros(2)
+    walls = np.array([[[0.0, 0.0], e0, zero],             # left
+                      [[length, 0.0], -e0, zero],         # right (the far wall)
+                      [[0.0, 0.0], e1, zero],             # floor
+                      [[0.0, tank_height], -e1, zero]])   # roof
+    return Setup(pack_state(x, omega, rho * omega, np.zeros_like(x)), phase, table,
+                 list(scene.phases), walls,
+                 [Probe(n, np.asarray(pt, float), np.asarray(nv, float)) for n, pt, nv in probes],
+                 np.array([0.0, 0.0]), np.array([length, tank_height]), 0.0, float("nan"),
+                 wall_names=["left", "right", "floor", "roof"], fills_domain=False)
+
+
+def _hydrostatic(y, height, table, grav):
+    """Gauge pressure of the liquid at rest under a free surface at ``height``:
+    dp/dy = -rho(p) g from p = 0 there (cases/setup.hydrostatic_pressure)."""
+    import numpy as np
+
+    from sphimpact.cases.setup import hydrostatic_pressure
+    if grav <= 0:
+        return np.zeros_like(y)
+    return hydrostatic_pressure(y, np.zeros(y.shape[0], np.int64), table, grav, height, 0.0)
+
+
+def check_free_surface_phase(kind, data):
+    """A liquid-only scene: one Tait phase with its rest pressure p_ref = 0
+    (gauge pressures, zero at the free surface: the pair fluxes push a surface
+    particle outward with its own pressure, docs/METHOD.md §3.8)."""
+    ph = data["phases"]["liquid"]
+    if ph["eos"] != "tait":
+        raise err("phases.liquid.eos", f'{kind} is liquid-only: set eos = "tait"')
+    if ph.get("p_ref", 0.0) != 0.0:
+        raise err("phases.liquid.p_ref", f"{kind} works in gauge pressure (0 at the free "
+                                         f"surface): set p_ref = 0 (got {ph['p_ref']!r})")
+
+
+def check_lattice(dx, lengths):
+    """dx must divide each length of the water block (particles on one lattice)."""
+    for name, length in lengths.items():
+        n = round(length / dx)
+        if abs(n * dx - length) > 1e-9 * length:
+            raise err("numerics.dx", f"must divide the water block's lengths ({name} = "
+                                     f"{length:.6g} m is not a multiple of {dx!r} m)")
+
+
+class DamBreak2D(Case):
+    kind = "dam_break_2d"
+    dim = 2
+    fixed_phases = ("liquid",)
+    specs = {f"geometry.{k}": LENGTH for k in GEOMETRY}
+    report_sections = (
+        ("Surge front and far-wall pressure against the experiments",
+         "sphimpact.report.dam_break:section_dam_break"),
+    )
+
+    def check(self, data):
+        geo, num = data["geometry"], data["numerics"]
+        check_free_surface_phase(self.kind, data)
+        w, H = geo["column_width"], geo["column_height"]
+        L, T = geo["tank_length"], geo["tank_height"]
+        if w >= L:
+            raise err("geometry.column_width", f"must be smaller than geometry.tank_length = "
+                                               f"{L!r} m (got {w!r}): the column needs room to fall")
+        if H >= T:
+            raise err("geometry.column_height", f"must be below geometry.tank_height = {T!r} m "
+                                                f"(got {H!r})")
+        if not 0.0 < geo["probe_height"] < T:
+            raise err("geometry.probe_height", f"must lie on the far wall, between 0 and "
+                                               f"tank_height = {T!r} m (got {geo['probe_height']!r})")
+        lengths = {"geometry.column_width": w, "geometry.column_height": H}
+        check_lattice(num["dx"], lengths)
+        return list(lengths.items())
+
+    def wall_names(self, data):
+        return ["left", "right", "floor", "roof"]
+
+    def particle_count(self, data):
+        geo, dx = data["geometry"], data["numerics"]["dx"]
+        return self.count(geo["column_width"], dx) * self.count(geo["column_height"], dx)
+
+    def build(self, scene):
+        g = scene.data["geometry"]
+        L = g["tank_length"]
+        return build_free_surface_tank(
+            scene, g["column_width"], g["column_height"], L, g["tank_height"],
+            [("far_wall", (L, g["probe_height"]), (-1.0, 0.0)),
+             ("floor_left", (0.0, 0.0), (0.0, 1.0))])
+
+    # ------------------------------------------------------------ analysis
+    @staticmethod
+    def surge_front(x, y, dx, floor_layer=4):
+        """x of the surge front in each snapshot: the largest x of the
+        particles within ``floor_layer`` spacings of the floor (the toe; a
+        drop thrown ahead above it is not the front). x, y: (n_snap, n)."""
+        import numpy as np
+        low = y < floor_layer * dx
+        return np.where(low.any(axis=1), np.where(low, x, -np.inf).max(axis=1), np.nan)
+
+    def summary(self, ds, scene):
+        """Dam-break metrics (SI and dimensionless with H = column height):
+        the time the front reaches the far wall (t sqrt(g/H)), the front
+        position at t sqrt(g/H) = 1, 2 (x/H), the far-wall pressure's first
+        peak (p / rho g H) and its time."""
+        import numpy as np
+        H = scene.get("geometry.column_height")
+        g = scene.get("scene.gravity")
+        rho = scene.data["phases"]["liquid"]["rho0"]
+        dx = scene.get("numerics.dx")
+        L = scene.get("geometry.tank_length")
+        out = {}
+        if g <= 0:
+            return out
+        ts = np.sqrt(g / H)
+        if "x" in ds:
+            tsnap = ds["snapshot_time"].values
+            front = self.surge_front(ds["x"].values, ds["y"].values, dx)
+            for tt in (1.0, 2.0):
+                if tsnap[-1] * ts >= tt:
+                    out[f"front_at_{int(tt)}"] = float(np.interp(tt / ts, tsnap, front) / H)
+            hit = np.flatnonzero(front >= L - 2.0 * dx)
+            out["front_arrival"] = float(tsnap[hit[0]] * ts) if hit.size else math.nan
+        p = ds["probe_pressure"].values[0]
+        t = ds["time"].values
+        k = int(np.nanargmax(p))
+        out["wall_peak"] = float(p[k] / (rho * g * H))
+        out["wall_peak_time"] = float(t[k] * ts)
+        return out
+
+
+CASE = DamBreak2D()
