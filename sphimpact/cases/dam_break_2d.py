@@ -137,6 +137,50 @@ class DamBreak2D(Case):
         low = y < floor_layer * dx
         return np.where(low.any(axis=1), np.where(low, x, -np.inf).max(axis=1), np.nan)
 
+    #: The published surge fronts of a column of width a and height 2a: Z = x/a
+    #: against T = t sqrt(2 g / a) (validation/dam_break_2d/).
+    FRONT_DATA = ("martin_moyce_1952", "martin_moyce_1952_small", "koshizuka_oka_1996")
+
+    @staticmethod
+    def is_martin_moyce(scene) -> bool:
+        """The column of the published fronts: height = 2 x width."""
+        return abs(scene.get("geometry.column_height") / scene.get("geometry.column_width")
+                   - 2.0) < 1e-9
+
+    def front_comparison(self, scene, tsnap, front):
+        """The SPH front against the published ones (only for a column of
+        height 2a): a table at each data point of Martin & Moyce's a = 2.25 in
+        set (T, Z of each source interpolated where it has data, the band
+        [min, max] of the sources, the SPH Z and its relative difference to
+        the 2.25 in set), or None for another column."""
+        import numpy as np
+        import pandas as pd
+
+        from sphimpact.validation import published
+        if not self.is_martin_moyce(scene):
+            return None
+        a = scene.get("geometry.column_width")
+        g = scene.get("scene.gravity")
+        T_sph = np.asarray(tsnap) * np.sqrt(2.0 * g / a)
+        Z_sph = np.asarray(front) / a
+        data = {n: published(self.kind, n) for n in self.FRONT_DATA}
+        ref = data["martin_moyce_1952"]
+        T = ref["T"][ref["T"] <= T_sph[-1]]
+        out = pd.DataFrame({"T": T})
+        for n, d in data.items():
+            inside = (T >= d["T"][0]) & (T <= d["T"][-1])
+            out[n] = np.where(inside, np.interp(T, d["T"], d["Z"]), np.nan)
+        cols = list(self.FRONT_DATA)
+        out["band_min"] = out[cols].min(axis=1)
+        out["band_max"] = out[cols].max(axis=1)
+        out["sph"] = np.interp(T, T_sph, Z_sph)
+        out["error"] = out["sph"] / out["martin_moyce_1952"] - 1.0
+        mps = published(self.kind, "koshizuka_oka_1996_mps")
+        out["mps"] = np.where(T <= mps["T"][-1], np.interp(T, mps["T"], mps["Z"]), np.nan)
+        out["in_band"] = (out["sph"] >= out["band_min"] * (1 - 1e-12)) & (
+            out["sph"] <= out["band_max"] * (1 + 1e-12))
+        return out
+
     def summary(self, ds, scene):
         """Dam-break metrics (SI and dimensionless with H = column height):
         the time the front reaches the far wall (t sqrt(g/H)), the front
@@ -160,11 +204,52 @@ class DamBreak2D(Case):
                     out[f"front_at_{int(tt)}"] = float(np.interp(tt / ts, tsnap, front) / H)
             hit = np.flatnonzero(front >= L - 2.0 * dx)
             out["front_arrival"] = float(tsnap[hit[0]] * ts) if hit.size else math.nan
+            cmp = self.front_comparison(scene, tsnap, front)
+            if cmp is not None and len(cmp):
+                out["front_error_max"] = float(cmp["error"].abs().max())
+                out["front_error_mean"] = float(cmp["error"].mean())
+                out["front_in_band"] = int(cmp["in_band"].sum())
+                out["front_points"] = int(len(cmp))
+            if cmp is not None and len(cmp):
+                above = (cmp["sph"] / cmp["band_max"] - 1.0).clip(lower=0.0)
+                below = (1.0 - cmp["sph"] / cmp["band_min"]).clip(lower=0.0)
+                out["front_band_excess"] = float(np.maximum(above, below).max())
+                m = cmp["mps"].notna()
+                if m.any():
+                    out["front_vs_mps_max"] = float((cmp["sph"][m] / cmp["mps"][m] - 1).abs().max())
         p = ds["probe_pressure"].values[0]
         t = ds["time"].values
-        k = int(np.nanargmax(p))
-        out["wall_peak"] = float(p[k] / (rho * g * H))
-        out["wall_peak_time"] = float(t[k] * ts)
+        if np.any(np.isfinite(p)):          # (NaN while no particle is near the probe)
+            k = int(np.nanargmax(p))
+            out["wall_peak"] = float(p[k] / (rho * g * H))
+            out["wall_peak_time"] = float(t[k] * ts)
+            out.update(self.wall_pressure_metrics(t * ts, p / (rho * g * H)))
+        return out
+
+    #: Windows of the far-wall pressure (T = t sqrt(g/H)): the rise (first
+    #: T above WALL_RISE x rho g H) and the mean over the plateau after the
+    #: impact, before the plunging run-up returns.
+    WALL_RISE = 0.3
+    PLATEAU = (3.0, 5.5)
+
+    def wall_pressure_metrics(self, T, P):
+        """(rise time, plateau mean) of a far-wall trace P = p/(rho g H) against
+        T = t sqrt(g/H), and Buchner's (2002) the same way."""
+        import numpy as np
+
+        from sphimpact.validation import published
+        out = {}
+        for tag, tt, pp in (("", T, P), ("buchner_", None, None)):
+            if tt is None:
+                d = published(self.kind, "buchner_2002")
+                order = np.argsort(d["T"])
+                tt, pp = d["T"][order], d["P"][order]
+            pp = np.asarray(pp, dtype=float)
+            up = np.flatnonzero(np.nan_to_num(pp, nan=-np.inf) > self.WALL_RISE)
+            out[f"{tag}wall_rise"] = float(tt[up[0]]) if up.size else math.nan
+            win = (tt >= self.PLATEAU[0]) & (tt <= self.PLATEAU[1]) & np.isfinite(pp)
+            out[f"{tag}wall_plateau"] = (float(np.mean(pp[win])) if tt[-1] >= self.PLATEAU[1]
+                                         else math.nan)
         return out
 
 

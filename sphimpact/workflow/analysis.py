@@ -44,12 +44,18 @@ def cell_widths(x, length):
 def first_peak(time, pressure, p0, t_ref=None):
     """(gauge peak (p - p0)/p0, its time) of a probe trace: the maximum over the
     first oscillation (t < 1.5 t_ref) when the reference peak time is known,
-    else over the whole trace."""
+    else over the whole trace. NaN samples (a probe with no particle near) are
+    skipped; a scene in gauge pressure (p0 = 0, liquid only) has no relative
+    peak (NaN; its kind's summary gives its own)."""
     time = np.asarray(time)
     pressure = np.asarray(pressure)
     sel = time <= 1.5 * t_ref if t_ref is not None and t_ref < time[-1] else slice(None)
-    k = int(np.argmax(pressure[sel]))
-    return float((pressure[sel][k] - p0) / p0), float(time[sel][k])
+    ps = pressure[sel]
+    if not np.any(np.isfinite(ps)):
+        return math.nan, math.nan
+    k = int(np.nanargmax(ps))
+    peak = float((ps[k] - p0) / p0) if p0 > 0 else math.nan
+    return peak, float(time[sel][k])
 
 
 def full_scale(time, pressure, p0, scale, rho_l_ms, rho_l_fs):

@@ -1,0 +1,113 @@
+"""Report section of the 2D dam break (docs/METHOD.md §8.7): the surge front of
+the column 2a high and a wide against Martin & Moyce (1952, two column sizes)
+and Koshizuka & Oka (1996); the far-wall pressure of the column H high and 2H
+wide against Buchner (2002); the front of every run in x/H against t sqrt(g/H);
+a table of the summary (cases/dam_break_2d.DamBreak2D.summary)."""
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from sphimpact.report.builder import Sweep
+from sphimpact.report.common import _esc, _Figures, _html_table
+
+_LABELS = {"martin_moyce_1952": "Martin & Moyce 1952, a = 2.25 in",
+           "martin_moyce_1952_small": "Martin & Moyce 1952, a = 1.125 in",
+           "koshizuka_oka_1996": "Koshizuka & Oka 1996"}
+
+
+def _series(sweep: Sweep, run) -> dict:
+    """The run's front (snapshots), far-wall pressure and summary (cached)."""
+    if "dam_break" in run.cache:
+        return run.cache["dam_break"]
+    from sphimpact.io.store import read_run
+    ds = read_run(sweep.path / str(run.row["file"]))
+    try:
+        sc = run.scene
+        case = sc.case
+        tsnap = np.asarray(ds["snapshot_time"].values, dtype=float)
+        front = case.surge_front(ds["x"].values, ds["y"].values, sc.get("numerics.dx"))
+        d = {"time": np.asarray(ds["time"].values, dtype=float),
+             "p_wall": np.asarray(ds["probe_pressure"].values[0], dtype=float),
+             "tsnap": tsnap, "front": front, "summary": case.summary(ds, sc),
+             "compare": case.front_comparison(sc, tsnap, front)}
+    finally:
+        ds.close()
+    run.cache["dam_break"] = d
+    return d
+
+
+def section_dam_break(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
+    from sphimpact.validation import published, source_note
+    if not runs:
+        return None
+    fig = figs.figure(8.0, 9.0)
+    ax_mm, ax_p, ax_x = fig.subplots(3, 1)
+    for name, mk in zip(_LABELS, ("o", "s", "^")):
+        dd = published("dam_break_2d", name)
+        ax_mm.plot(dd["T"], dd["Z"], mk, ms=4, mfc="none", color="k", label=_LABELS[name])
+    mps = published("dam_break_2d", "koshizuka_oka_1996_mps")
+    ax_mm.plot(mps["T"], mps["Z"], "--", color="0.5", lw=1.0,
+               label="Koshizuka & Oka 1996, MPS computation")
+    bu = published("dam_break_2d", "buchner_2002")
+    ax_p.plot(bu["T"], bu["P"], "o", ms=3, mfc="none", color="k", label="Buchner 2002")
+    rows = []
+    for k, r in enumerate(runs):
+        d = _series(sweep, r)
+        sc = r.scene
+        g = sc.get("scene.gravity")
+        H = sc.get("geometry.column_height")
+        a = sc.get("geometry.column_width")
+        rho = sc.data["phases"]["liquid"]["rho0"]
+        colour = f"C{k % 10}"
+        label = f"{r.name} (dx {sc.get('numerics.dx'):.4g} m)"
+        ts = np.sqrt(g / H)
+        ax_x.plot(d["tsnap"] * ts, d["front"] / H, color=colour, lw=1.4, label=label)
+        if sc.case.is_martin_moyce(sc):
+            ax_mm.plot(d["tsnap"] * np.sqrt(2 * g / a), d["front"] / a, color=colour, lw=1.4,
+                       label=label)
+        else:
+            ax_p.plot(d["time"] * ts, d["p_wall"] / (rho * g * H), color=colour, lw=1.0,
+                      label=label)
+        rows.append({"case": r.name, "dx_m": sc.get("numerics.dx"), **d["summary"],
+                     "wall_s": float(r.row.get("wall_time_s", np.nan))})
+    ax_mm.set_xlabel("T = t sqrt(2g/a)")
+    ax_mm.set_ylabel("Z = x_front / a")
+    ax_mm.set_title("column a wide, 2a high", fontsize=9)
+    ax_p.set_xlabel("t sqrt(g/H)")
+    ax_p.set_ylabel("p / (rho g H), far wall at 0.2 H")
+    ax_p.set_title("column 2H wide, H high, tank 5.366 H", fontsize=9)
+    ax_x.set_xlabel("t sqrt(g/H)")
+    ax_x.set_ylabel("x_front / H")
+    for ax in (ax_mm, ax_p, ax_x):
+        ax.grid(True, alpha=0.3)
+        ax.legend(fontsize=7)
+    out = ["<p>Liquid only: a free surface at the ambient pressure, gauge pressures "
+           "(docs/METHOD.md &sect;3.8, &sect;8.7). Top: the surge front (the largest x of the "
+           "particles within 4 spacings of the floor) of the column a wide and 2a high, "
+           "against the experiments (their spread: two column sizes and two "
+           "laboratories). Middle: the far-wall pressure of the column H high and 2H wide, "
+           "0.2 H above the floor, against Buchner's measurement. Bottom: every run's "
+           "front.</p>",
+           figs.save_fig(fig, "dam_break", "dam-break front and wall pressure",
+                         "Dam break: surge front and far-wall pressure against the "
+                         "published experiments.")]
+    table = pd.DataFrame(rows)
+    rel = figs.save_csv(table, "dam_break_summary")
+    out.append(f'<p>Summary (<a href="{_esc(rel)}">dam_break_summary.csv</a>): front at '
+               f't&radic;(g/H) = 1 and 2 (x/H), its arrival at the far wall, the far wall\'s '
+               f'first peak (p/&rho;gH) and its time; for the column 2a high the largest '
+               f'and the mean relative difference of Z to Martin &amp; Moyce\'s a = 2.25 in '
+               f'set and how many of its points lie inside the band of the three '
+               f'experiments.</p>')
+    out.append(_html_table(table, {"case": "case", "dx_m": "dx [m]",
+                                   "front_at_1": "x/H at 1", "front_at_2": "x/H at 2",
+                                   "front_arrival": "arrival", "wall_peak": "wall peak",
+                                   "wall_peak_time": "at", "front_error_max": "front max err",
+                                   "front_error_mean": "front mean err",
+                                   "front_in_band": "in band", "front_points": "of",
+                                   "wall_s": "wall [s]"}))
+    out.append("<p>Sources: " + "; ".join(
+        _esc(source_note("dam_break_2d", n))
+        for n in list(_LABELS) + ["koshizuka_oka_1996_mps", "buchner_2002"]) + "</p>")
+    return "\n".join(out)

@@ -1,0 +1,102 @@
+"""Liquid only: a free surface without gas (docs/METHOD.md §3.8, §8.7).
+
+The tank at rest must stay at rest (no gas, no interface: the free surface,
+the floor and the walls alone); the dam break's surge front is compared with
+Martin & Moyce's (1952) measurement (published data in
+sphimpact/validation/dam_break_2d/, tested for shape and source here)."""
+import numpy as np
+import pytest
+
+from sphimpact.config.scene import load_scene
+from sphimpact.engine.driver import simulate
+from sphimpact.engine.stepper import switches_tag
+from sphimpact.errors import InputError
+from sphimpact.validation import published, source_note
+
+A = 0.05715     # Martin & Moyce's larger column: 2.25 in wide, 4.5 in high
+MM = [f"geometry.column_width={A}", f"geometry.column_height={2 * A}",
+      f"geometry.tank_length={16 * A}", f"geometry.tank_height={4 * A}",
+      f"geometry.probe_height={0.2 * A}", "phases.liquid.c0=21.0"]
+
+
+@pytest.fixture(scope="module")
+def tank():
+    scene = load_scene("tank_at_rest_2d", ["numerics.dx=0.025", "numerics.t_end=1.0",
+                                            "output.snapshot_every=0.25"])
+    return scene, simulate(scene)
+
+
+def test_liquid_only_scene_runs_no_gas_code(tank):
+    """No gas phase: no interface effect, so none of its loops is compiled
+    (the stepper variant's interface switch is 0)."""
+    from sphimpact.engine.assembly import active_effects, switches_for
+    scene, res = tank
+    assert res.effects == ["gravity", "walls", "muscl"]
+    assert res.phase_names == ["liquid"]
+    sw = switches_for(scene, active_effects(scene, scene.case.build(scene)))
+    assert sw.interface == 0 and "i0" in switches_tag(sw)
+    assert res.p0 == 0.0                          # gauge pressures
+
+
+def test_tank_at_rest_stays_at_rest(tank):
+    """Hydrostatic under a free surface at p = 0: after 1 s the largest speed
+    is below 1e-3 sqrt(g d) (measured 3e-4 at dx = 0.02 m: the weakly
+    compressible layer's acoustic settling), the surface stays flat to 1 % of
+    dx, mass to round-off and the energy never rises (Riemann dissipation
+    only). The floor probe reads rho g d to 3 %: it is a Shepard average of the
+    particles within a support of the floor, centred ~1.2 dx above it
+    (measured -2.4 % at dx = 0.02 m)."""
+    scene, res = tank
+    g, d, dx = 9.81, 0.5, 0.025
+    speed = np.hypot(res.snapshots["u"], res.snapshots["v"]).max()
+    assert speed < 1e-3 * np.sqrt(g * d)
+    top = res.snapshots["y"].max(axis=1)
+    assert np.max(np.abs(top - top[0])) < 0.01 * dx
+    assert np.max(np.abs(res.phase_mass / res.phase_mass[:, :1] - 1.0)) < 1e-12
+    e = res.kinetic_energy + res.potential_energy + res.internal_energy
+    assert np.max(e - e[0]) <= 1e-9 * abs(e[0])
+    assert res.probe_pressure[0][-1] == pytest.approx(1000.0 * g * d, rel=0.03)
+    assert np.sum(res.columns["wall_reflections"][1]) == 0
+
+
+def test_dam_break_front_follows_martin_moyce():
+    """The column a wide and 2a high at 2a/dx = 20 (200 particles) to
+    T = t sqrt(2g/a) = 4.6: the front Z = x/a within 6 % of Martin & Moyce's
+    a = 2.25 in measurement at each of its points (measured -5.0 % to +1.8 %;
+    the two column sizes they measured differ by up to 4.5 %, and the release
+    of their paper's gate delays the start), and the front only advances."""
+    scene = load_scene("dam_break_2d", MM + [f"numerics.dx={2 * A / 20}", "numerics.t_end=0.25",
+                                             "output.snapshot_every=0.005"])
+    res = simulate(scene)
+    assert "renormalization" not in res.effects and "interface" not in res.effects
+    front = scene.case.surge_front(res.snapshots["x"], res.snapshots["y"], 2 * A / 20)
+    assert np.all(np.diff(front) >= -1e-12)
+    cmp = scene.case.front_comparison(scene, res.snapshot_time, front)
+    assert len(cmp) >= 6
+    assert np.max(np.abs(cmp["error"])) < 0.06, cmp
+    assert np.max(np.abs(res.phase_mass / res.phase_mass[:, :1] - 1.0)) < 1e-12
+
+
+def test_published_data_tables():
+    """Each table names its source and has increasing times; Martin & Moyce's
+    fronts start from the column's width (Z > 1) and grow."""
+    for name in ("martin_moyce_1952", "martin_moyce_1952_small", "koshizuka_oka_1996"):
+        d = published("dam_break_2d", name)
+        assert np.all(np.diff(d["T"]) > 0) and np.all(np.diff(d["Z"]) > 0)
+        assert d["Z"][0] >= 1.0
+        assert "doi" in source_note("dam_break_2d", name)
+    bu = published("dam_break_2d", "buchner_2002")
+    assert bu["T"].size > 50 and "Buchner" in source_note("dam_break_2d", "buchner_2002")
+    with pytest.raises(FileNotFoundError):
+        published("dam_break_2d", "nonexistent")
+
+
+@pytest.mark.parametrize("override, field", [
+    (["phases.liquid.p_ref=101325"], "phases.liquid.p_ref"),
+    (["geometry.column_width=2.0"], "geometry.column_width"),
+    (["geometry.probe_height=5.0"], "geometry.probe_height"),
+    (["numerics.dx=0.007"], "numerics.dx"),
+])
+def test_dam_break_bad_inputs(override, field):
+    with pytest.raises(InputError, match=field.replace(".", r"\.")):
+        load_scene("dam_break_2d", override)
