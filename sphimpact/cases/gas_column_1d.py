@@ -24,6 +24,8 @@ class GasColumn1D(Case):
          "sphimpact.report.gas_column:section_impact"),
         ("Convergence (paper Fig. 3)", "sphimpact.report.convergence:section_convergence"),
         ("Cost of accuracy", "sphimpact.report.cost:section_cost"),
+        ("Spring-mounted wall against the spring-wall piston model",
+         "sphimpact.report.spring_wall:section_spring_wall"),
     )
 
     def check(self, data):
@@ -75,15 +77,128 @@ class GasColumn1D(Case):
                      p0, impact, wall_names=self.wall_names(scene.data))
 
     def reference(self, scene):
-        """The closed-tube piston model of the scene (None without gravity)."""
+        """The closed-tube piston model of the scene (None without gravity); on a
+        spring-mounted bottom wall, the spring-wall piston model (spring_model)."""
         if scene.get("scene.gravity") <= 0:
             return None
+        if scene.data.get("wall"):
+            return self.spring_model(scene)
         from sphimpact import theory
         g = scene.data["geometry"]
         gas = scene.data["phases"]["gas"]
         return theory.gas_column_reference(
             g["gas_below"], g["liquid"], g["gas_above"], scene.data["phases"]["liquid"]["rho0"],
             gas["rho0"], gas["c0"], gas["gamma"], g=scene.get("scene.gravity"), top="closed")
+
+
+    # ------------------------------------------------------------ spring wall
+    def spring_model(self, scene, t=None):
+        """The spring-wall piston model (docs/METHOD.md §5.5) of a scene whose
+        bottom wall is spring-mounted, sampled at ``t`` (default 20,001 times
+        to t_end), with the attributes of the fixed-wall reference: p0, p_peak
+        and t_peak (the first maximum of the bottom pressure), period,
+        pressure(t) (interpolated)."""
+        import numpy as np
+
+        from sphimpact import theory
+        from sphimpact.theory import perfect_gas_p0
+        g = scene.data["geometry"]
+        gas = scene.data["phases"]["gas"]
+        w = scene.data["wall"]
+        if w["name"] != "bottom":
+            return None
+        p0 = perfect_gas_p0(gas["rho0"], gas["c0"], gas["gamma"])
+        if t is None:
+            t = np.linspace(0.0, scene.get("numerics.t_end"), 20001)
+        sol = theory.spring_wall_piston(
+            t, g["gas_below"], g["liquid"], g["gas_above"], scene.data["phases"]["liquid"]["rho0"],
+            p0, gas["gamma"], w["mass"], w["stiffness"], w.get("damping", 0.0),
+            g=scene.get("scene.gravity"), top="closed")
+        k = _first_max(sol.p_b)
+        from types import SimpleNamespace
+        tt, pb = np.asarray(t, dtype=float), sol.p_b
+        # the interface of the fixed-wall reference (theory.gas_column_reference):
+        # p0, p_peak, t_peak, pressure(t), period (the first peak is at half of it,
+        # as the motion starts at rest)
+        return SimpleNamespace(**{f: getattr(sol, f) for f in sol.__dataclass_fields__},
+                               p0=p0, p_peak=float(pb[k]), t_peak=float(tt[k]),
+                               period=2.0 * float(tt[k]),
+                               pressure=lambda x: np.interp(x, tt, pb))
+
+    def summary(self, ds, scene):
+        """On a spring-mounted bottom wall: the first two maxima of the bottom
+        pressure and minima of the wall displacement against the spring-wall
+        model (relative errors of the gauge peak, its time, the displacement
+        and its time), and the wall's energy balance: max |E_w - E_w0 - (W - D)|
+        over the largest |W|, and the largest rise of fluid + wall energy over
+        the largest kinetic energy."""
+        if not scene.data.get("wall") or "spring_displacement" not in ds:
+            return {}
+        import numpy as np
+
+        from sphimpact.physics.spring_wall import wall_energy
+        t = ds["time"].values
+        ref = self.spring_model(scene, t)
+        if ref is None:
+            return {}
+        p0 = float(ds.attrs["p0"])
+        p = ds["probe_pressure"].values[0]
+        s = ds["spring_displacement"].values
+        out = {}
+        for n, (i, j) in enumerate(zip(_extrema(t, p, +1), _extrema(t, ref.p_b, +1))):
+            out[f"peak{n + 1}_error"] = float((p[i] - p0) / (ref.p_b[j] - p0) - 1.0)
+            out[f"peak{n + 1}_time_error"] = float(t[i] / t[j] - 1.0)
+        for n, (i, j) in enumerate(zip(_extrema(t, s, -1), _extrema(t, ref.s, -1))):
+            out[f"recession{n + 1}"] = float(s[i])
+            out[f"recession{n + 1}_error"] = float(s[i] / ref.s[j] - 1.0)
+            out[f"recession{n + 1}_time_error"] = float(t[i] / t[j] - 1.0)
+        coef = dict(scene.data["wall"], back_pressure=scene.data["wall"].get("back_pressure", p0))
+        ew = wall_energy(coef, s, ds["spring_velocity"].values)
+        work = ds["spring_work"].values
+        diss = ds["spring_dissipated"].values
+        out["wall_balance"] = float(np.max(np.abs(ew - ew[0] - (work - diss)))
+                                    / max(np.max(np.abs(work)), 1e-300))
+        ef = (ds["kinetic_energy"].values + ds["potential_energy"].values
+              + ds["internal_energy"].values)
+        total = ef + ew + diss
+        out["energy_rise"] = float(np.max(total - total[0]) / np.max(ds["kinetic_energy"].values))
+        out["work_end"] = float(work[-1])
+        out["dissipated_end"] = float(diss[-1])
+        out["fluid_energy_change_end"] = float(ef[-1] - ef[0])
+        return out
+
+
+def _first_max(y):
+    """Index of the first local maximum of y (its last sample if it only rises)."""
+    import numpy as np
+    d = np.diff(y)
+    k = np.flatnonzero((d[:-1] > 0) & (d[1:] <= 0))
+    return int(k[0] + 1) if k.size else int(np.argmax(y))
+
+
+def _extrema(t, y, sign, n=2):
+    """Indices of the first n maxima (sign +1) or minima (-1) of y, one per
+    half-period of the slow mode: the extreme of y in each window between
+    crossings of its mean (the acoustic ripples on the piston curve are not
+    extrema)."""
+    import numpy as np
+    y = sign * np.asarray(y, dtype=float)
+    hi, lo = np.nanmax(y), np.nanmin(y)
+    mid = 0.5 * (hi + lo)
+    above = y > mid
+    edges = np.flatnonzero(np.diff(above.astype(int)) != 0) + 1
+    bounds = np.concatenate(([0], edges, [y.size]))
+    out = []
+    for a, b in zip(bounds[:-1], bounds[1:]):
+        if not above[a] or b - a < 2:
+            continue
+        k = a + int(np.argmax(y[a:b]))
+        # a window above the mean, complete or (at the end of the run) clearly past its extreme
+        if b < y.size or (k < y.size - 1 and y[-1] < y[k] - 0.25 * (hi - lo)):
+            out.append(k)
+        if len(out) == n:
+            break
+    return out
 
 
 CASE = GasColumn1D()

@@ -656,6 +656,12 @@ def _validate_phases(kind: str, phases: Any) -> dict:
                                         f"[phases.{name}] with rho0, c0 and gamma")
     if not out:
         raise err("phases", "no phases defined; add tables such as [phases.water] with rho0, c0 and gamma")
+    if any(res["eos"] == "perfect_gas" for res in out.values()):
+        for name, res in out.items():
+            if res.get("p_ref") == 0.0:
+                raise err(f"phases.{name}.p_ref", "0 (gauge pressure) is for a liquid without "
+                                                  "gas; with a gas phase give an absolute rest "
+                                                  "pressure, or omit p_ref (the gas p0)")
     return out
 
 

@@ -100,3 +100,22 @@ def test_published_data_tables():
 def test_dam_break_bad_inputs(override, field):
     with pytest.raises(InputError, match=field.replace(".", r"\.")):
         load_scene("dam_break_2d", override)
+
+
+def test_dam_break_reaches_the_far_wall_when_buchner_measured_it():
+    """The default column (H = 0.3 m, 2H wide, tank 5.366 H) at H/dx = 20 to
+    t sqrt(g/H) = 3.6: the far-wall pressure rises past 0.3 rho g H within 5 %
+    of the time Buchner (2002) measured (T = 2.59; measured +3.0 % here, +2.0 %
+    at H/dx = 40), the front arrives just before, and mass is conserved to
+    round-off through the impact."""
+    scene = load_scene("dam_break_2d", ["numerics.dx=0.015", "numerics.t_end=0.63",
+                                        "output.snapshot_every=0.01"])
+    res = simulate(scene)
+    H, g = 0.3, 9.81
+    ts = np.sqrt(g / H)
+    m = scene.case.wall_pressure_metrics(res.time * ts, res.probe_pressure[0] / (1000 * g * H))
+    assert m["wall_rise"] == pytest.approx(m["buchner_wall_rise"], rel=0.05)
+    front = scene.case.surge_front(res.snapshots["x"], res.snapshots["y"], 0.015)
+    arrival = res.snapshot_time[np.argmax(front >= 1.6098 - 0.03)] * ts
+    assert 2.4 < arrival <= m["wall_rise"] + 0.05
+    assert np.max(np.abs(res.phase_mass / res.phase_mass[:, :1] - 1.0)) < 1e-12

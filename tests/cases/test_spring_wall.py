@@ -172,3 +172,21 @@ def test_spring_wall_refuses_mpi_ranks():
     scene = load_scene("gas_column_1d", WALL + ["numerics.dx=0.5"])
     with pytest.raises(InputError, match="wall.name"):
         DecomposedEngine(scene, scene.case.build(scene), TwoRanks())
+
+
+def test_stored_run_summary_and_reference(run, tmp_path):
+    """The stored run's summary (index.csv, the report) compares with the same
+    model: the first peak within 1 %, the wall balance to 1e-9 of the work;
+    the case's reference is the spring-wall model, not the fixed wall's."""
+    import xarray as xr
+
+    from sphimpact.io.store import write_run
+    scene, res, ref = run
+    path = write_run(res, tmp_path / "spring.nc")
+    with xr.open_dataset(path, decode_times=False) as ds:
+        out = scene.case.summary(ds, scene)
+    assert abs(out["peak1_error"]) < 0.01 and abs(out["recession1_error"]) < 0.01
+    assert out["wall_balance"] < 1e-9 and out["energy_rise"] < 1e-3
+    model = scene.case.reference(scene)
+    assert model.p_peak == pytest.approx(ref.p_b.max(), rel=1e-6)
+    assert model.p_peak < 3.7 * model.p0            # the fixed wall's peak is 3.94 p0

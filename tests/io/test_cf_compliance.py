@@ -18,6 +18,11 @@ suite = pytest.importorskip("compliance_checker.suite")
     ("shock_tube_1d", []),
     ("falling_patch_2d", ["numerics.dx=0.25", "numerics.t_end=0.01",
                           "output.snapshot_every=0.005"]),
+    # liquid only (gauge pressures, NaN void fraction) and the spring wall's columns
+    ("dam_break_2d", ["numerics.dx=0.015", "numerics.t_end=0.01",
+                      "output.snapshot_every=0.005"]),
+    ("gas_column_1d", ["numerics.dx=0.5", "numerics.t_end=0.01", "wall.name=bottom",
+                       "wall.mass=100", "wall.stiffness=1e6"]),
 ])
 def test_run_file_is_cf_compliant(scene, overrides, tmp_path):
     path = write_run(simulate(load_scene(scene, overrides)), tmp_path / "run.nc")
