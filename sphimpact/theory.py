@@ -576,3 +576,36 @@ def gas_column_reference(gas_below, liquid, gas_above, rho_l, rho_g, c_g, gamma,
         period=2.0 * tau_peak / rate, gas_below=H1, liquid=float(liquid),
         gas_above=float(gas_above), rho_l=float(rho_l), gamma=gamma, g=float(g), top=top,
     )
+
+
+def cantilever_elastica(load_number: float):
+    """The inextensible elastica of a cantilever under a tip load of fixed
+    direction, perpendicular to the undeformed beam (docs/METHOD.md §5.6):
+    with s the arc length over L, theta(s) the slope and k = P L^2 / EI,
+
+        theta'' = -k cos theta,   theta(0) = 0,   theta'(1) = 0 (no tip moment)
+
+    (boundary-value problem, scipy solve_bvp, tolerance 1e-10). Returns
+    (u/L, w/L, theta_tip): the tip's shortening along the beam, its deflection
+    along the load, its rotation. Tabulated by Mattiasson (1981) from the
+    elliptic-integral solution (Bisshopp & Drucker 1945)."""
+    from scipy.integrate import solve_bvp
+    k = float(load_number)
+    if not (np.isfinite(k) and k >= 0.0):
+        raise InputError("load_number", f"must be >= 0 (P L^2 / EI; got {load_number!r})")
+    s = np.linspace(0.0, 1.0, 201)
+
+    def rhs(_s, y):       # y = (theta, theta', x, w)
+        return np.vstack([y[1], -k * np.cos(y[0]), np.cos(y[0]), np.sin(y[0])])
+
+    def bc(ya, yb):
+        return np.array([ya[0], yb[1], ya[2], ya[3]])
+
+    guess = np.zeros((4, s.size))
+    guess[0] = 0.5 * k * s * (2.0 - s) / (1.0 + 0.5 * k)
+    guess[2] = s
+    sol = solve_bvp(rhs, bc, s, guess, tol=1e-10, max_nodes=100000)
+    if not sol.success:
+        raise RuntimeError(f"elastica BVP failed: {sol.message}")
+    th, _, x, w = sol.sol(1.0)
+    return 1.0 - float(x), float(w), float(th)
