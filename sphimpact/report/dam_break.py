@@ -107,7 +107,38 @@ def section_dam_break(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
                                    "front_error_mean": "front mean err",
                                    "front_in_band": "in band", "front_points": "of",
                                    "wall_s": "wall [s]"}))
+    out.extend(_fields(sweep, runs, figs))
     out.append("<p>Sources: " + "; ".join(
         _esc(source_note("dam_break_2d", n))
         for n in list(_LABELS) + ["koshizuka_oka_1996_mps", "buchner_2002"]) + "</p>")
     return "\n".join(out)
+
+
+#: Instants of the field pictures, t sqrt(g/H): the collapse, the impact on the far
+#: wall, the run-up, its plunge.
+FIELD_TIMES = (1.0, 2.6, 4.0, 6.0)
+
+
+def _fields(sweep: Sweep, runs: list, figs: _Figures) -> list[str]:
+    """Gauge pressure and speed of the particles of the finest run of the
+    default column (report/fields.py), at FIELD_TIMES."""
+    from sphimpact.report.fields import field_figure, load_snapshot, nearest, snapshot_times
+    cands = [r for r in runs if not r.scene.case.is_martin_moyce(r.scene)]
+    if not cands:
+        return []
+    r = min(cands, key=lambda r: r.dx)
+    sc = r.scene
+    H, g = sc.get("geometry.column_height"), sc.get("scene.gravity")
+    path = sweep.path / str(r.row["file"])
+    st = snapshot_times(path)
+    ks = nearest(st, [T / np.sqrt(g / H) for T in FIELD_TIMES])
+    snaps = [load_snapshot(path, k) for k in ks]
+    box = (0.0, sc.get("geometry.tank_length"), 0.0, sc.get("geometry.tank_height"))
+    times = ", ".join(f"{st[k] * np.sqrt(g / H):.2f}" for k in ks)
+    return [f"<p>The particles of {_esc(r.name)} (dx = {r.dx:g} m) at t&radic;(g/H) = "
+            f"{times}: gauge pressure (top) and speed (bottom).</p>",
+            field_figure(figs, "dam_break_fields", snaps, 0.0, box, r.dx,
+                         f"{r.name}: gauge pressure and speed",
+                         "Dam break: particles coloured by gauge pressure and by speed.",
+                         "dam-break particle fields")]
+

@@ -414,3 +414,48 @@ def test_wave_impact_sections_and_scaling(wave_report):
     np.testing.assert_allclose(wall[wall.case == "CFS_air"]["p_max_fs_Pa"].values,
                                wall[wall.case == "air"]["p_max_fs_Pa"].values, rtol=1e-6)
     assert "wave/wave_fields_air.png" in files and "wave/wave_fields_heavy.png" in files
+
+
+DAM = {
+    "campaign": {"name": "dam", "base": "dam_break_2d"},
+    "defaults": {"output.snapshot_every": 0.01},
+    "case": [
+        {"name": "col", "set": {"numerics.dx": 0.015, "numerics.t_end": 0.8}},
+        {"name": "mm", "set": {"geometry.column_width": 0.05715, "geometry.column_height": 0.1143,
+                               "geometry.tank_length": 0.9144, "geometry.tank_height": 0.2286,
+                               "geometry.probe_height": 0.01143, "phases.liquid.c0": 21.0,
+                               "numerics.dx": 0.005715, "numerics.t_end": 0.25,
+                               "output.snapshot_every": 0.005}},
+    ],
+}
+SPRING = {
+    "campaign": {"name": "spring", "base": "gas_column_1d"},
+    "defaults": {"numerics.t_end": 1.2, "numerics.dx": 0.25, "wall.name": "bottom",
+                 "wall.mass": 100.0, "wall.stiffness": 1.0e6},
+    "case": [{"name": "soft", "set": {}}, {"name": "damped", "set": {"wall.damping": 2000.0}}],
+}
+
+
+def test_dam_break_and_spring_wall_sections(tmp_path_factory):
+    """The liquid-only and spring-wall report sections: their figures and
+    tables exist, the front and the wall rise are compared with the published
+    data, the spring runs with their model (coarse runs: the tests of
+    tests/cases hold the accuracy)."""
+    sw, out = sweep_and_report(DAM, tmp_path_factory)
+    page = (out / "index.html").read_text(encoding="utf-8")
+    assert "Surge front and far-wall pressure against the experiments" in page
+    assert "Martin" in page and "Buchner" in page
+    files = [r for r in page_refs(out).refs if not r.startswith("#")]
+    for name in ("dam_break.png", "dam_break_fields.png", "dam_break_summary.csv"):
+        assert f"report/{name}" in files or any(f.endswith(name) for f in files), name
+    summ = pd.read_csv(next(out.rglob("dam_break_summary.csv"))).set_index("case")
+    assert summ.loc["mm", "front_points"] >= 6 and summ.loc["mm", "front_error_max"] < 0.06
+    assert summ.loc["col", "wall_rise"] == pytest.approx(summ.loc["col", "buchner_wall_rise"],
+                                                         rel=0.05)
+    sw, out = sweep_and_report(SPRING, tmp_path_factory)
+    page = (out / "index.html").read_text(encoding="utf-8")
+    assert "Spring-mounted wall against the spring-wall piston model" in page
+    summ = pd.read_csv(next(out.rglob("spring_wall_summary.csv"))).set_index("case")
+    assert set(summ.index) == {"soft", "damped"}
+    assert (summ["peak1_error"].abs() < 0.05).all()     # dx = 0.25 m: +2.7 %
+    assert (summ["wall_balance"] < 1e-9).all()
