@@ -76,7 +76,8 @@ def section_dam_break(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
     ax_mm.set_title("column a wide, 2a high", fontsize=9)
     ax_p.set_xlabel("t sqrt(g/H)")
     ax_p.set_ylabel("p / (rho g H), far wall at 0.2 H")
-    ax_p.set_title("column 2H wide, H high, tank 5.366 H", fontsize=9)
+    ax_p.set_title("column 2H wide, H high, tank 5.366 H (acoustic spikes clipped)", fontsize=9)
+    ax_p.set_ylim(-0.5, 1.5)
     ax_x.set_xlabel("t sqrt(g/H)")
     ax_x.set_ylabel("x_front / H")
     for ax in (ax_mm, ax_p, ax_x):
@@ -96,14 +97,18 @@ def section_dam_break(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
     rel = figs.save_csv(table, "dam_break_summary")
     out.append(f'<p>Summary (<a href="{_esc(rel)}">dam_break_summary.csv</a>): front at '
                f't&radic;(g/H) = 1 and 2 (x/H), its arrival at the far wall, the far wall\'s '
-               f'first peak (p/&rho;gH) and its time; for the column 2a high the largest '
+               f'rise past 0.3 &rho;gH and its mean over 3 &le; t&radic;(g/H) &le; 5.5 against '
+               f'Buchner\'s, the first peak (p/&rho;gH: an acoustic spike) and its time; for '
+               f'the column 2a high the largest '
                f'and the mean relative difference of Z to Martin &amp; Moyce\'s a = 2.25 in '
                f'set and how many of its points lie inside the band of the three '
                f'experiments.</p>')
     out.append(_html_table(table, {"case": "case", "dx_m": "dx [m]",
                                    "front_at_1": "x/H at 1", "front_at_2": "x/H at 2",
-                                   "front_arrival": "arrival", "wall_peak": "wall peak",
-                                   "wall_peak_time": "at", "front_error_max": "front max err",
+                                   "front_arrival": "arrival", "wall_rise": "rise",
+                                   "buchner_wall_rise": "Buchner", "wall_plateau": "plateau",
+                                   "buchner_wall_plateau": "Buchner",
+                                   "wall_peak": "wall peak", "wall_peak_time": "at", "front_error_max": "front max err",
                                    "front_error_mean": "front mean err",
                                    "front_in_band": "in band", "front_points": "of",
                                    "wall_s": "wall [s]"}))
