@@ -190,3 +190,27 @@ def test_stored_run_summary_and_reference(run, tmp_path):
     model = scene.case.reference(scene)
     assert model.p_peak == pytest.approx(ref.p_b.max(), rel=1e-6)
     assert model.p_peak < 3.7 * model.p0            # the fixed wall's peak is 3.94 p0
+
+
+def test_2d_floor_on_a_spring_settles_under_the_water_weight():
+    """Dimension-generic: the 2D tank at rest (0.5 m of water, gauge pressure)
+    on a spring-mounted floor (50 kg/m^2, 2e5 Pa/m, damper 4000 Pa s/m),
+    released at s = 0: the floor sinks, overshoots (1.49 s_eq: a suddenly
+    applied load on a damped spring) and settles at the static deflection
+    s_eq = -rho g d / k, the water's weight per area over the stiffness
+    (1 % at 2 s; measured +0.34 %), with the fluid's pressure on it rho g d
+    (1 %, measured +0.3 %: the last of the oscillation); the floor's force per
+    area is the pair sum over its length (A_w = the tank's 1 m)."""
+    scene = load_scene("tank_at_rest_2d", ["numerics.dx=0.05", "numerics.t_end=2.0",
+                                            "output.snapshot_every=1.0", "wall.name=floor",
+                                            "wall.mass=50", "wall.stiffness=2e5",
+                                            "wall.damping=4000"])
+    res = simulate(scene)
+    assert res.effects == ["gravity", "walls", "muscl", "spring_wall"]
+    weight = 1000.0 * 9.81 * 0.5
+    s = res.columns["spring_displacement"][1]
+    assert s[-1] == pytest.approx(-weight / 2e5, rel=0.01)
+    assert s.min() < -1.3 * weight / 2e5                     # it overshot first
+    assert res.columns["spring_pressure"][1][-1] == pytest.approx(weight, rel=0.01)
+    assert np.max(np.abs(res.phase_mass / res.phase_mass[:, :1] - 1.0)) < 1e-12
+    assert np.sum(res.columns["wall_reflections"][1]) == 0
