@@ -52,6 +52,9 @@ resume where it stopped (``ctl.at``, ``ctl.stage``):
     NEED_RECORD  the local probes and diagnostics are in ws.col (partial
                  sums, ws.pden) and ws.fillmin: the driver reduces them into
                  the step's column of buf and the health status into ctl
+    NEED_FORCE   [spring_wall] a stage's pair loops are done: the driver sums
+                 the ranks' forces on the spring-mounted wall (par.spring.force),
+                 the stepper then takes the wall's stage derivative
 
 ``kernel(MODE_RHS, ...)`` evaluates L(y) once into dy (tests, the final
 filling ratio); ``kernel(MODE_DT, ...)`` puts the time step of y (over the
@@ -103,8 +106,8 @@ WM = effect_index("wall_motion")
 SW = effect_index("spring_wall")
 
 # Where a step is (ctl.at), and what the stepper returns (its first value).
-AT_STEP, AT_DT, AT_STAGE, AT_STAGE_READY, AT_UPDATE, AT_RECORD = range(6)
-DONE, NEED_DT, NEED_HALO, NEED_STATE, NEED_RECORD = range(5)
+AT_STEP, AT_DT, AT_STAGE, AT_STAGE_READY, AT_UPDATE, AT_RECORD, AT_FORCE = range(7)
+DONE, NEED_DT, NEED_HALO, NEED_STATE, NEED_RECORD, NEED_FORCE = range(6)
 
 #: The compiled switches: one per registered effect with a switch (0/1), then the scheme's
 #: specialisation: the same-phase loop variant (physics/fluxes.same_phase_variant)
@@ -206,6 +209,12 @@ def stepper(sw: Switches):
                     dt = ctl.t_end[0] - t
                 s = 0
                 at = AT_STAGE
+            if at == AT_FORCE:
+                # [spring_wall] resumed with the all-rank force of stage s
+                ysf = par.spring.y if s == 0 else par.spring.ystage
+                spring_derivative(par.spring, par.walls, ysf, par.spring.ks[s])
+                s += 1
+                at = AT_STAGE if s < nstage else AT_UPDATE
             while at == AT_STAGE or at == AT_STAGE_READY:
                 if at == AT_STAGE:
                     if s > 0:
@@ -383,19 +392,19 @@ def stepper(sw: Switches):
                     if GRAVITY and RIEMANN == ACOUSTIC:
                         F.iface_ac_g(k_w, k_m, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                      phase, omega, rho, u, p, c, v0, phase, eos, par.gvec,
-                                     domega, dq, nl.g_walls, -1, par.spring.force, dtag)
+                                     domega, dq, nl.g_walls, -1, n_own, par.spring.force, dtag)
                     elif GRAVITY:
                         F.iface_ex_g(k_w, k_m, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                      phase, omega, rho, u, p, c, v0, phase, eos, par.gvec,
-                                     domega, dq, nl.g_walls, -1, par.spring.force, dtag)
+                                     domega, dq, nl.g_walls, -1, n_own, par.spring.force, dtag)
                     elif RIEMANN == ACOUSTIC:
                         F.iface_ac(k_w, k_m, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                    phase, omega, rho, u, p, c, v0, phase, eos, par.gvec,
-                                   domega, dq, nl.g_walls, -1, par.spring.force, dtag)
+                                   domega, dq, nl.g_walls, -1, n_own, par.spring.force, dtag)
                     else:
                         F.iface_ex(k_w, k_m, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                    phase, omega, rho, u, p, c, v0, phase, eos, par.gvec,
-                                   domega, dq, nl.g_walls, -1, par.spring.force, dtag)
+                                   domega, dq, nl.g_walls, -1, n_own, par.spring.force, dtag)
                 if WALLS and SPRING:
                     # [spring_wall] the wall loop also sums the fluid's force on the wall
                     fsum = par.spring.force
@@ -404,25 +413,29 @@ def stepper(sw: Switches):
                         F.wall_ac_g_f(k_s, k_w, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                       phase, nl.g_omega, nl.g_rho, nl.g_u, nl.g_p, nl.g_c,
                                       nl.g_v0, nl.g_phase, eos, par.gvec, domega, dq, nl.g_walls,
-                                      par.spring.row[0], fsum, dtag)
+                                      par.spring.row[0], n_own, fsum, dtag)
                     else:
                         F.wall_ac_f(k_s, k_w, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                     phase, nl.g_omega, nl.g_rho, nl.g_u, nl.g_p, nl.g_c,
                                     nl.g_v0, nl.g_phase, eos, par.gvec, domega, dq, nl.g_walls,
-                                    par.spring.row[0], fsum, dtag)
+                                    par.spring.row[0], n_own, fsum, dtag)
                 elif WALLS:
                     if GRAVITY:
                         F.wall_ac_g(k_s, k_w, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                     phase, nl.g_omega, nl.g_rho, nl.g_u, nl.g_p, nl.g_c,
                                     nl.g_v0, nl.g_phase, eos, par.gvec, domega, dq, nl.g_walls,
-                                    -1, par.spring.force, dtag)
+                                    -1, n_own, par.spring.force, dtag)
                     else:
                         F.wall_ac(k_s, k_w, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                   phase, nl.g_omega, nl.g_rho, nl.g_u, nl.g_p, nl.g_c,
                                   nl.g_v0, nl.g_phase, eos, par.gvec, domega, dq, nl.g_walls,
-                                  -1, par.spring.force, dtag)
+                                  -1, n_own, par.spring.force, dtag)
                 if GRAVITY:
                     body_force(m, par.gvec, dq)
+                if SPRING and sync and mode == MODE_ADVANCE:
+                    at = AT_FORCE           # the all-rank force on the wall first
+                    need = NEED_FORCE
+                    break
                 if SPRING:
                     spring_derivative(par.spring, par.walls, ysw, par.spring.ks[s])
                 # ---------------- end of the stage ----------------

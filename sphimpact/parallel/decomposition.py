@@ -51,8 +51,7 @@ from sphimpact.engine.assembly import DEGENERATE, Engine, snapshot_fields
 from sphimpact.engine.diagnostics import INTERRUPTED, NON_FINITE, n_record
 from sphimpact.engine.neighbours import cell_order, expire
 from sphimpact.engine.stepper import (AT_DT, AT_STEP, DONE, MODE_ADVANCE, MODE_RHS, NEED_DT,
-                                      NEED_HALO, NEED_RECORD, NEED_STATE)
-from sphimpact.errors import InputError
+                                      NEED_FORCE, NEED_HALO, NEED_RECORD, NEED_STATE)
 from sphimpact.physics.effects import effect
 from sphimpact.physics.kernels import SUPPORT
 from sphimpact.physics.shifting import phase_speed_max
@@ -134,11 +133,6 @@ class DecomposedEngine:
         self.size = comm.Get_size()
         self.is_root = self.rank == 0
         self.eng = eng = Engine(scene, setup, allocate=False, sync=True)
-        if "spring_wall" in eng.effects:
-            # the wall's force is a sum over every rank's wall pairs at every
-            # stage: a reduction the sync points do not have yet
-            raise InputError("wall.name", "a spring-mounted wall runs on one process only: "
-                                          "run the scene without mpiexec (or with 1 rank)")
         self.setup = setup
         self.d = eng.d
         self.rows = eng.rows
@@ -382,6 +376,9 @@ class DecomposedEngine:
                     self._phase_speed_max(ys)
             elif need == NEED_STATE:
                 self._exchange(self.y)
+            elif need == NEED_FORCE:
+                # [spring_wall] the wall pairs of every rank's owned particles
+                comm.Allreduce(MPI.IN_PLACE, e.params.spring.force, MPI.SUM)
             elif need == NEED_RECORD:
                 nstep = int(ctl.step[0])
                 # the step's start state

@@ -202,13 +202,14 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool, force: bool = Fals
     hydrostatic gradient when ``hydrostatic``), contact-moving interface, no
     mass flux. For a wall pair only the fluid particle i is updated; with
     ``force``, the reaction of the pairs whose ghost mirrors in wall ``frow``
-    (gwalls: the ghosts' mirror walls) is summed into fsum (d,): the fluid's
-    force on that wall (physics/spring_wall.py). Without it gwalls, frow and
-    fsum are not read."""
+    (gwalls: the ghosts' mirror walls) and whose particle is owned (i < nown:
+    under MPI each pair is summed on one rank) is summed into fsum (d,): the
+    fluid's force on that wall (physics/spring_wall.py). Without it gwalls,
+    frow, nown and fsum are not read."""
 
     def loop(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee,
-             omegar, rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, fsum,
-             dtag):
+             omegar, rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
+             fsum, dtag):
         d = dtag.ndim   # dtag: an array of ndim d, so that d is a compile-time constant
         for k in range(k0, k1):
             i = pi[k]
@@ -243,7 +244,7 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool, force: bool = Fals
             vi = 0.0  # (u* e - v0_i).A
             vj = 0.0
             on = False
-            if force:   # the ghost mirrors in the spring-mounted wall
+            if force and i < nown:   # the ghost mirrors in the spring-mounted wall
                 for sm in range(gwalls.shape[1]):
                     if gwalls[j, sm] == frow:
                         on = True

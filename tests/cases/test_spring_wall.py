@@ -159,21 +159,6 @@ def test_time_step_limit_of_a_wall_against_liquid():
         0.5 * np.sqrt(10.0 / 1e8))
 
 
-def test_spring_wall_refuses_mpi_ranks():
-    """The wall force would need an all-rank sum at every stage: refused."""
-    from sphimpact.parallel.decomposition import DecomposedEngine
-
-    class TwoRanks:
-        def Get_rank(self):
-            return 0
-
-        def Get_size(self):
-            return 2
-    scene = load_scene("gas_column_1d", WALL + ["numerics.dx=0.5"])
-    with pytest.raises(InputError, match="wall.name"):
-        DecomposedEngine(scene, scene.case.build(scene), TwoRanks())
-
-
 def test_stored_run_summary_and_reference(run, tmp_path):
     """The stored run's summary (index.csv, the report) compares with the same
     model: the first peak within 1 %, the wall balance to 1e-9 of the work;

@@ -198,6 +198,25 @@ def test_moving_wall_run_on_ranks_equals_serial(mpiexec, clean_env, tmp_path):
             assert _rel(ds[name], ref.snapshots[name]) < 1e-11, name
 
 
+def test_spring_wall_run_on_ranks_equals_serial(mpiexec, clean_env, tmp_path):
+    """A spring-mounted bottom wall (spring_wall): its force is summed over the
+    ranks' owned wall pairs at every stage (the NEED_FORCE sync point), every
+    rank integrates the same wall state, so the run equals the serial one."""
+    sets = ["numerics.t_end=0.3", "wall.name=bottom", "wall.mass=100", "wall.stiffness=1e6"]
+    ref = simulate(load_scene(None, sets))
+    args = [a for s in sets for a in ("--set", s)]
+    with _run_on_ranks(mpiexec, clean_env, 2, args, tmp_path) as ds:
+        assert "spring_wall" in ds.attrs["effects"]
+        assert int(ds.attrs["n_steps"]) == ref.n_steps
+        s_ref = ref.columns["spring_displacement"][1]
+        assert np.max(np.abs(s_ref)) > 1e-3                 # the wall moved
+        assert _rel(ds["spring_displacement"], s_ref) < 1e-11
+        assert _rel(ds["spring_pressure"][1:], ref.columns["spring_pressure"][1][1:]) < 1e-11
+        assert _rel(ds["probe_pressure"], ref.probe_pressure) < 1e-11
+        for name in ("x", "u", "rho"):
+            assert _rel(ds[name], ref.snapshots[name]) < 1e-11, name
+
+
 def test_wave_impact_on_two_ranks_equals_serial(mpiexec, clean_env, tmp_path):
     """The pocket check gathers the particles from every rank and each rank
     relabels its rows by particle id: the same closure, pocket and run."""
