@@ -238,19 +238,22 @@ class DamBreak2D(Case):
         import numpy as np
 
         from sphimpact.validation import published
-        out = {}
-        for tag, tt, pp in (("", T, P), ("buchner_", None, None)):
-            if tt is None:
-                d = published(self.kind, "buchner_2002")
-                order = np.argsort(d["T"])
-                tt, pp = d["T"][order], d["P"][order]
-            pp = np.asarray(pp, dtype=float)
-            up = np.flatnonzero(np.nan_to_num(pp, nan=-np.inf) > self.WALL_RISE)
-            out[f"{tag}wall_rise"] = float(tt[up[0]]) if up.size else math.nan
-            win = (tt >= self.PLATEAU[0]) & (tt <= self.PLATEAU[1]) & np.isfinite(pp)
-            out[f"{tag}wall_plateau"] = (float(np.mean(pp[win])) if tt[-1] >= self.PLATEAU[1]
-                                         else math.nan)
-        return out
+        d = published(self.kind, "buchner_2002")
+        order = np.argsort(d["T"])
+        rise, plateau = self._rise_and_plateau(T, P)
+        b_rise, b_plateau = self._rise_and_plateau(d["T"][order], d["P"][order])
+        return {"wall_rise": rise, "wall_plateau": plateau,
+                "buchner_wall_rise": b_rise, "buchner_wall_plateau": b_plateau}
+
+    def _rise_and_plateau(self, T, P):
+        """The first T with P above WALL_RISE and the mean P over PLATEAU (NaN
+        where the trace does not reach it)."""
+        import numpy as np
+        P = np.asarray(P, dtype=float)
+        up = np.flatnonzero(np.nan_to_num(P, nan=-np.inf) > self.WALL_RISE)
+        win = (T >= self.PLATEAU[0]) & (T <= self.PLATEAU[1]) & np.isfinite(P)
+        return (float(T[up[0]]) if up.size else math.nan,
+                float(np.mean(P[win])) if T[-1] >= self.PLATEAU[1] else math.nan)
 
 
 CASE = DamBreak2D()

@@ -114,9 +114,12 @@ class GasColumn1D(Case):
             t, g["gas_below"], g["liquid"], g["gas_above"], scene.data["phases"]["liquid"]["rho0"],
             p0, gas["gamma"], w["mass"], w["stiffness"], w.get("damping", 0.0),
             g=scene.get("scene.gravity"), top="closed")
-        k = _first_max(sol.p_b)
         from types import SimpleNamespace
+
+        from sphimpact.workflow.analysis import first_extremum
         tt, pb = np.asarray(t, dtype=float), sol.p_b
+        k = first_extremum(pb, +1)
+        k = int(np.argmax(pb)) if k is None else k      # (a run ending before the peak)
         # the interface of the fixed-wall reference (theory.gas_column_reference):
         # p0, p_peak, t_peak, pressure(t), period (the first peak is at half of it,
         # as the motion starts at rest)
@@ -145,15 +148,14 @@ class GasColumn1D(Case):
         p = ds["probe_pressure"].values[0]
         s = ds["spring_displacement"].values
         out = {}
-        for n, (i, j) in enumerate(zip(_extrema(t, p, +1), _extrema(t, ref.p_b, +1))):
+        for n, (i, j) in enumerate(zip(_window_extrema(p, +1), _window_extrema(ref.p_b, +1))):
             out[f"peak{n + 1}_error"] = float((p[i] - p0) / (ref.p_b[j] - p0) - 1.0)
             out[f"peak{n + 1}_time_error"] = float(t[i] / t[j] - 1.0)
-        for n, (i, j) in enumerate(zip(_extrema(t, s, -1), _extrema(t, ref.s, -1))):
+        for n, (i, j) in enumerate(zip(_window_extrema(s, -1), _window_extrema(ref.s, -1))):
             out[f"recession{n + 1}"] = float(s[i])
             out[f"recession{n + 1}_error"] = float(s[i] / ref.s[j] - 1.0)
             out[f"recession{n + 1}_time_error"] = float(t[i] / t[j] - 1.0)
-        coef = dict(scene.data["wall"], back_pressure=scene.data["wall"].get("back_pressure", p0))
-        ew = wall_energy(coef, s, ds["spring_velocity"].values)
+        ew = wall_energy(scene.data["wall"], p0, s, ds["spring_velocity"].values)
         work = ds["spring_work"].values
         diss = ds["spring_dissipated"].values
         out["wall_balance"] = float(np.max(np.abs(ew - ew[0] - (work - diss)))
@@ -168,19 +170,11 @@ class GasColumn1D(Case):
         return out
 
 
-def _first_max(y):
-    """Index of the first local maximum of y (its last sample if it only rises)."""
-    import numpy as np
-    d = np.diff(y)
-    k = np.flatnonzero((d[:-1] > 0) & (d[1:] <= 0))
-    return int(k[0] + 1) if k.size else int(np.argmax(y))
-
-
-def _extrema(t, y, sign, n=2):
+def _window_extrema(y, sign, n=2):
     """Indices of the first n maxima (sign +1) or minima (-1) of y, one per
     half-period of the slow mode: the extreme of y in each window between
     crossings of its mean (the acoustic ripples on the piston curve are not
-    extrema)."""
+    extrema, which workflow/analysis.extrema's hysteresis would count)."""
     import numpy as np
     y = sign * np.asarray(y, dtype=float)
     hi, lo = np.nanmax(y), np.nanmin(y)

@@ -156,14 +156,15 @@ class GasPocket2D(Case):
         out = void_summary(ds)
         pk = self.reference_model(scene, ds)
         ref = solve(pk, max(float(t[-1]), 1e-12))
-        k_max = _first_extremum(R, +1)
+        from sphimpact.workflow.analysis import first_extremum
+        k_max = first_extremum(R, +1)
         if k_max is not None:
             out.update(R_max=float(R[k_max]), t_R_max=float(t[k_max]),
                        p_pocket_min=float(pp[k_max]), ref_R_max=ref.R_max,
                        ref_p_pocket_min=ref.p_min,
                        R_max_error=float(R[k_max]) / ref.R_max - 1.0,
                        p_pocket_min_error=float(pp[k_max]) / ref.p_min - 1.0)
-            k_min = _first_extremum(R[k_max:], -1)
+            k_min = first_extremum(R[k_max:], -1)
             if k_min is not None:
                 out.update(period=float(t[k_max + k_min]), ref_period=ref.period,
                            period_error=float(t[k_max + k_min]) / ref.period - 1.0)
@@ -184,7 +185,8 @@ def _cycles(t, R, pp, ref) -> dict:
     the worst error over the complete cycles. The model is lossless, so the
     errors grow cycle by cycle with the scheme's damping."""
     import numpy as np
-    mins = [0] + _extrema(R, -1)
+    from sphimpact.workflow.analysis import extrema
+    mins = [0] + extrema(R, -1)
     out = {}
     worst = {"R_max": 0.0, "p_pocket_min": 0.0, "period": 0.0}
     n = 0
@@ -204,29 +206,6 @@ def _cycles(t, R, pp, ref) -> dict:
     return out
 
 
-def _extrema(v, sign):
-    """Indices of the local maxima (sign +1) or minima (-1) of v after its
-    start, with the hysteresis of _first_extremum (wiggles below 1e-3 of the
-    range are not extrema)."""
-    import numpy as np
-    v = sign * np.asarray(v, dtype=float)
-    tol = 1e-3 * (np.nanmax(v) - np.nanmin(v) or 1.0) if v.size else 0.0
-    out = []
-    best = 0
-    rising = False      # past a dip of the opposite kind since the last extremum
-    for k in range(1, v.size):
-        if v[k] > v[best]:
-            best = k
-            rising = True
-        elif rising and v[best] - v[k] > tol:
-            out.append(best)
-            best = k
-            rising = False
-        elif not rising and v[k] < v[best]:
-            best = k
-    return out
-
-
 def _pocket(data):
     """The Rayleigh-Plesset problem of a resolved scene's data (full disc)."""
     from sphimpact.pocket_theory import Pocket
@@ -237,23 +216,6 @@ def _pocket(data):
                   rho=liquid["rho0"], p_pocket=data["pocket"]["pressure"],
                   p0=gas["rho0"] * gas["c0"] ** 2 / gas["gamma"], gamma=gas["gamma"],
                   gamma_pocket=pocket["gamma"])
-
-
-def _first_extremum(v, sign):
-    """Index of the first local maximum (sign +1) or minimum (-1) of v after
-    its start, ignoring wiggles below 1e-3 of the range; None if there is none."""
-    import numpy as np
-    v = sign * np.asarray(v, dtype=float)
-    if v.size < 3:
-        return None
-    tol = 1e-3 * (np.nanmax(v) - np.nanmin(v) or 1.0)
-    best = 0
-    for k in range(1, v.size):
-        if v[k] > v[best]:
-            best = k
-        elif v[best] - v[k] > tol:
-            return best if best > 0 else None
-    return None
 
 
 CASE = GasPocket2D()

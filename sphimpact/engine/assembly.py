@@ -38,9 +38,10 @@ from sphimpact.physics.eos import PMIN
 from sphimpact.physics.fluxes import RIEMANN_SOLVERS, same_phase_variant
 from sphimpact.physics.muscl import LIMITERS
 from sphimpact.physics.spring_wall import (engine_spring, probes_with_spring, record_spring,
-                                           spring_axis, spring_block, walls_with_spring)
-from sphimpact.physics.wall_motion import (domain_measure, engine_motion, probes_at,
-                                           record_motion, wall_motion_block)
+                                           spring_block, walls_with_spring)
+from sphimpact.physics.wall_motion import (axis_wall, displaced_measure, domain_measure,
+                                           engine_motion, probes_at, record_motion,
+                                           wall_motion_block)
 
 #: What a compiled kernel raises on a degenerate state (e.g. an empty cell grid
 #: from non-finite positions): an unstable run, not a crash.
@@ -242,10 +243,8 @@ class Engine:
         the diagnostics buffer ``buf``, one column per time): the reference of
         the void fraction."""
         if self.switches.spring_wall and buf is not None:
-            _, axis = spring_axis(self.setup, key_value(self.scene, "wall.name"))
-            extent = float(self.setup.domain_hi[axis] - self.setup.domain_lo[axis])
-            s = buf[self.params.effect_rows[SW]]
-            return self.setup.domain_measure * (extent - s) / extent
+            _, axis = axis_wall(self.setup, key_value(self.scene, "wall.name"), "wall.name")
+            return displaced_measure(self.setup, axis, buf[self.params.effect_rows[SW]])
         return domain_measure(self.scene, self.setup, times)
 
     # -- the driver's interface -------------------------------------------------

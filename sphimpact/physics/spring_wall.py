@@ -37,6 +37,7 @@ import numpy as np
 from numba import njit
 
 from sphimpact.physics.kernels import SUPPORT
+from sphimpact.physics.wall_motion import axis_wall, probes_on_wall
 from sphimpact.physics.walls import WALL_NORMAL, WALL_POINT, WALL_VELOCITY
 
 #: Rows of the wall state ``y``: displacement, velocity, damper dissipation,
@@ -65,13 +66,8 @@ def spring_block(walls, probes, n_stages, row=None, mass=1.0, stiffness=0.0, dam
     it). ``row`` None: no spring-mounted wall (empty block)."""
     d = probes.shape[1]
     nw = walls.shape[0]
-    on = np.zeros(probes.shape[0], np.int64)
-    if row is not None:
-        n = walls[row, WALL_NORMAL]
-        for r in range(probes.shape[0]):
-            dist = float(np.dot(probes[r] - walls[row, WALL_POINT], n))
-            if abs(dist) <= 1e-9 * (1.0 + float(np.abs(probes[r]).max())):
-                on[r] = 1
+    on = probes_on_wall(walls, probes, row) if row is not None else np.zeros(probes.shape[0],
+                                                                              np.int64)
     ns = n_stages if row is not None else 0
     return SpringWall(np.array([] if row is None else [row], np.int64),
                       np.array([mass, stiffness, damping, p_back, area], dtype=float),
@@ -86,19 +82,13 @@ def engine_spring(scene, setup, active, walls, probes, n_stages, lo, hi):
     without the effect) and the domain box widened outward behind the wall
     by the domain's extent along its normal (how far it recedes is not known
     before the run; a particle following it must not be taken as escaping)."""
-    from sphimpact.errors import InputError
     from sphimpact.physics.effects import key_value
     lo = np.array(lo, dtype=float)
     hi = np.array(hi, dtype=float)
     if not active:
         return spring_block(walls, probes, n_stages), lo, hi
-    name = key_value(scene, "wall.name")
-    row = list(setup.wall_names).index(name)
+    row, axis = axis_wall(setup, key_value(scene, "wall.name"), "wall.name")
     n = np.asarray(walls[row, WALL_NORMAL])
-    if np.count_nonzero(np.abs(n) > 1e-12) != 1:
-        raise InputError("wall.name", f"wall {name!r} is not normal to an axis; only "
-                                      "axis-aligned walls can be spring-mounted")
-    axis = int(np.argmax(np.abs(n)))
     extent = hi - lo
     area = float(np.prod(np.delete(extent, axis)))     # 1 in 1D
     p_back = float(key_value(scene, "wall.back_pressure"))
@@ -110,12 +100,6 @@ def engine_spring(scene, setup, active, walls, probes, n_stages, lo, hi):
                          float(key_value(scene, "wall.stiffness")),
                          float(key_value(scene, "wall.damping")), p_back, area)
     return block, lo, hi
-
-
-def spring_axis(setup, name):
-    """(row, axis) of the spring-mounted wall ``name`` of a setup."""
-    row = list(setup.wall_names).index(name)
-    return row, int(np.argmax(np.abs(setup.walls[row, WALL_NORMAL])))
 
 
 # ---------------------------------------------------------------------------
@@ -187,13 +171,12 @@ def record_spring(sp, col, k):
     col[k + 4] = sp.y[WORK, 0]
 
 
-def wall_energy(coef, s, w):
+def wall_energy(wall: dict, p0: float, s, w):
     """Mechanical energy of the wall per unit area, m w^2/2 + k s^2/2 - p_back s
-    (numpy; coef as :data:`SpringWall`.coef, or a dict of its keys)."""
-    if isinstance(coef, dict):
-        m, k, pb = coef["mass"], coef["stiffness"], coef["back_pressure"]
-    else:
-        m, k, pb = coef[MASS], coef[STIFF], coef[PBACK]
+    (numpy), for a scene's ``[wall]`` table (p_back: its back_pressure, else
+    the scene's p0)."""
+    m, k = wall["mass"], wall["stiffness"]
+    pb = wall.get("back_pressure", p0)
     s = np.asarray(s, dtype=float)
     w = np.asarray(w, dtype=float)
     return 0.5 * m * w * w + 0.5 * k * s * s - pb * s

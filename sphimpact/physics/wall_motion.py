@@ -126,29 +126,50 @@ def engine_motion(scene, setup, active, walls, probes, lo, hi):
 def moving_row(scene, setup) -> int:
     """Row of the moving wall in the setup's wall table (its normal must be
     along an axis: the domain measure of the void fraction follows it)."""
+    return axis_wall(setup, scene.data["wall_motion"]["wall"], "wall_motion.wall")[0]
+
+
+def axis_wall(setup, name: str, field: str):
+    """(row, axis) of wall ``name`` of a setup, which must be normal to an axis
+    to move (a moving or spring-mounted wall); otherwise an input error on
+    ``field``."""
     from sphimpact.errors import InputError
-    name = scene.data["wall_motion"]["wall"]
     row = list(setup.wall_names).index(name)
     n = np.asarray(setup.walls[row, WALL_NORMAL])
     if np.count_nonzero(np.abs(n) > 1e-12) != 1:
-        raise InputError("wall_motion.wall", f"wall {name!r} is not normal to an axis; only "
-                                             "axis-aligned walls can move")
-    return row
+        raise InputError(field, f"wall {name!r} is not normal to an axis; only "
+                                "axis-aligned walls can move")
+    return row, int(np.argmax(np.abs(n)))
+
+
+def displaced_measure(setup, axis: int, s):
+    """The domain's length/area/volume with the wall normal to ``axis``
+    displaced by s (along its inward normal: s > 0 shrinks the domain)."""
+    extent = float(setup.domain_hi[axis] - setup.domain_lo[axis])
+    return setup.domain_measure * (extent - np.asarray(s, dtype=float)) / extent
+
+
+def probes_on_wall(walls, probes, row):
+    """(n_probe,) 1 for a probe on the plane of wall ``row``, else 0."""
+    n = walls[row, WALL_NORMAL]
+    on = np.zeros(probes.shape[0], np.int64)
+    for r in range(probes.shape[0]):
+        dist = float(np.dot(probes[r] - walls[row, WALL_POINT], n))
+        if abs(dist) <= 1e-9 * (1.0 + float(np.abs(probes[r]).max())):
+            on[r] = 1
+    return on
 
 
 def domain_measure(scene, setup, times):
     """The fluid domain's length/area/volume at ``times`` (the box
     [domain_lo, domain_hi] with the moving wall displaced): the reference of
     the void fraction."""
-    m0 = setup.domain_measure
     times = np.asarray(times, dtype=float)
     if "wall_motion" not in scene.data or scene.data["wall_motion"].get("law", "none") == "none":
-        return np.full(times.shape, m0)
-    row = moving_row(scene, setup)
-    axis = int(np.argmax(np.abs(setup.walls[row, WALL_NORMAL])))
-    extent = float(setup.domain_hi[axis] - setup.domain_lo[axis])
+        return np.full(times.shape, setup.domain_measure)
+    _, axis = axis_wall(setup, scene.data["wall_motion"]["wall"], "wall_motion.wall")
     s, _ = displacement(scene_knots(scene), times)
-    return m0 * (extent - s) / extent
+    return displaced_measure(setup, axis, s)
 
 
 def wall_motion_block(walls, probes, moving_row, knots):
@@ -163,12 +184,7 @@ def wall_motion_block(walls, probes, moving_row, knots):
                           np.zeros(0), np.zeros((nw, 3, d)), np.zeros((nw, 3, d)),
                           np.full(probes.shape[0], -1, np.int64), np.array(probes, dtype=float))
     t, s, v, period = knots
-    n = walls[moving_row, WALL_NORMAL]
-    on = np.full(probes.shape[0], -1, np.int64)
-    for r in range(probes.shape[0]):
-        dist = float(np.dot(probes[r] - walls[moving_row, WALL_POINT], n))
-        if abs(dist) <= 1e-9 * (1.0 + float(np.abs(probes[r]).max())):
-            on[r] = 0
+    on = probes_on_wall(walls, probes, moving_row) - 1     # moving wall 0, or -1: none
     return WallMotion(np.array([moving_row], np.int64), t[None, :].copy(), s[None, :].copy(),
                       v[None, :].copy(), np.array([t.size], np.int64), np.array([period]),
                       np.array(walls, dtype=float), np.array(walls, dtype=float), on,

@@ -29,8 +29,7 @@ def _series(sweep: Sweep, run) -> dict:
         front = case.surge_front(ds["x"].values, ds["y"].values, sc.get("numerics.dx"))
         d = {"time": np.asarray(ds["time"].values, dtype=float),
              "p_wall": np.asarray(ds["probe_pressure"].values[0], dtype=float),
-             "tsnap": tsnap, "front": front, "summary": case.summary(ds, sc),
-             "compare": case.front_comparison(sc, tsnap, front)}
+             "tsnap": tsnap, "front": front, "summary": case.summary(ds, sc)}
     finally:
         ds.close()
     run.cache["dam_break"] = d

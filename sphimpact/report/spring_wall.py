@@ -27,8 +27,7 @@ def _series(sweep: Sweep, run) -> dict | None:
             t = np.asarray(ds["time"].values, dtype=float)
             s = np.asarray(ds["spring_displacement"].values, dtype=float)
             p0 = float(ds.attrs["p0"])
-            coef = dict(sc.data["wall"], back_pressure=sc.data["wall"].get("back_pressure", p0))
-            ew = wall_energy(coef, s, ds["spring_velocity"].values)
+            ew = wall_energy(sc.data["wall"], p0, s, ds["spring_velocity"].values)
             ef = (ds["kinetic_energy"].values + ds["potential_energy"].values
                   + ds["internal_energy"].values)
             d = {"t": t, "p": np.asarray(ds["probe_pressure"].values[0], dtype=float), "s": s,

@@ -58,6 +58,47 @@ def first_peak(time, pressure, p0, t_ref=None):
     return peak, float(time[sel][k])
 
 
+# --------------------------------------------------------------------------
+# extrema of traces (the pocket's radius, the spring wall's pressure)
+
+def first_extremum(v, sign):
+    """Index of the first local maximum (sign +1) or minimum (-1) of v after
+    its start, ignoring wiggles below 1e-3 of the range; None if there is none."""
+    v = sign * np.asarray(v, dtype=float)
+    if v.size < 3:
+        return None
+    tol = 1e-3 * (np.nanmax(v) - np.nanmin(v) or 1.0)
+    best = 0
+    for k in range(1, v.size):
+        if v[k] > v[best]:
+            best = k
+        elif v[best] - v[k] > tol:
+            return best if best > 0 else None
+    return None
+
+
+def extrema(v, sign):
+    """Indices of the local maxima (sign +1) or minima (-1) of v after its
+    start, with the hysteresis of first_extremum (wiggles below 1e-3 of the
+    range are not extrema)."""
+    v = sign * np.asarray(v, dtype=float)
+    tol = 1e-3 * (np.nanmax(v) - np.nanmin(v) or 1.0) if v.size else 0.0
+    out = []
+    best = 0
+    rising = False      # past a dip of the opposite kind since the last extremum
+    for k in range(1, v.size):
+        if v[k] > v[best]:
+            best = k
+            rising = True
+        elif rising and v[best] - v[k] > tol:
+            out.append(best)
+            best = k
+            rising = False
+        elif not rising and v[k] < v[best]:
+            best = k
+    return out
+
+
 def full_scale(time, pressure, p0, scale, rho_l_ms, rho_l_fs):
     """Model-scale trace -> full scale: t sqrt(λ), gauge pressure λ ρ_l,fs/ρ_l,ms
     (λ = 1/scale). Returns (t_fs, gauge_fs) with gauge = p - p0 in Pa."""

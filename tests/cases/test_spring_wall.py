@@ -67,9 +67,8 @@ def test_energy_exchanged_with_the_wall_balances(run):
     0.1 % of the energy exchanged, as for the fixed wall)."""
     scene, res, _ = run
     col = res.columns
-    coef = dict(scene.data["wall"], back_pressure=res.p0)
     s, w = col["spring_displacement"][1], col["spring_velocity"][1]
-    ew = wall_energy(coef, s, w)
+    ew = wall_energy(scene.data["wall"], res.p0, s, w)
     work, diss = col["spring_work"][1], col["spring_dissipated"][1]
     assert np.max(np.abs(work)) > 3e4                   # J/m^2 went through the wall
     assert np.max(np.abs(ew - ew[0] - (work - diss))) < 1e-9 * np.max(np.abs(work))
