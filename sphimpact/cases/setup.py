@@ -43,6 +43,10 @@ class Setup:
     wall_names: list = field(default_factory=list)
     # False: the fluid does not fill the box (a free surface, docs/METHOD.md §3.8)
     fills_domain: bool = True
+    # an elastic structure (physics/structure.py): {"beam": physics/beam.Beam,
+    # "width": section width, "below": rigid section under its clamped root,
+    # "marker": (node, zeta, eta) of the recorded point}; None: no structure
+    structure: dict | None = None
 
     @property
     def domain_measure(self) -> float:

@@ -28,7 +28,7 @@ from sphimpact.engine.integrator import INTEGRATORS, table_arrays
 from sphimpact.engine.neighbours import expire
 from sphimpact.engine.state import (StateLayout, control, empty_neighbour_list, primitives,
                                     workspace)
-from sphimpact.engine.stepper import (MODE_ADVANCE, MODE_DT, MODE_RHS, SW, WL, WM, Params,
+from sphimpact.engine.stepper import (MODE_ADVANCE, MODE_DT, MODE_RHS, ST, SW, WL, WM, Params,
                                       Switches, stepper)
 from sphimpact.errors import InputError
 from sphimpact.jit import dim_tag
@@ -39,6 +39,7 @@ from sphimpact.physics.fluxes import RIEMANN_SOLVERS, same_phase_variant
 from sphimpact.physics.muscl import LIMITERS
 from sphimpact.physics.spring_wall import (engine_spring, probes_with_spring, record_spring,
                                            spring_block, walls_with_spring)
+from sphimpact.physics.structure import empty_structure, engine_structure, record_structure
 from sphimpact.physics.wall_motion import (axis_wall, displaced_measure, domain_measure,
                                            engine_motion, probes_at, record_motion,
                                            wall_motion_block)
@@ -128,6 +129,8 @@ class Engine:
                                        probe_pts, setup.domain_lo, setup.domain_hi)
         spring, lo, hi = engine_spring(scene, setup, "spring_wall" in self.effects, walls,
                                        probe_pts, len(rk_b), lo, hi)
+        structure = engine_structure(scene, setup, "structure" in self.effects, len(rk_b),
+                                     self.eta)
         eos = np.array(setup.eos, dtype=float)
         if "cavitation" not in self.effects:
             eos[:, PMIN] = -np.inf      # the floor is inert (physics/eos.py)
@@ -135,7 +138,7 @@ class Engine:
                              walls, gvec,
                              probe_pts, iprobe, lo, hi, 1, self.rows, dim_tag(d),
                              np.array(key_values(scene), dtype=float), effect_rows, motion,
-                             spring)
+                             spring, structure)
         self.kernel = stepper(self.switches)   # compiled on first use (or loaded from cache)
         self.n_pairs = 0
         self._nody = np.zeros((self.layout.n_rows, 0))
@@ -235,6 +238,8 @@ class Engine:
             record_motion(p.motion, self.t, col, p.effect_rows[WM] - self.rows.probe)
         if self.switches.spring_wall and col.shape[0] > p.effect_rows[SW] + 4 - self.rows.probe:
             record_spring(p.spring, col, p.effect_rows[SW] - self.rows.probe)
+        if self.switches.structure and col.shape[0] > p.effect_rows[ST] + 6 - self.rows.probe:
+            record_structure(p.structure, col, p.effect_rows[ST] - self.rows.probe)
         return out
 
     def domain_measure(self, times, buf=None):
@@ -374,7 +379,8 @@ def evaluate_rhs(y, phase, eos, walls, gvec, eta, sw: Switches, shift=2.0, compi
                  dim_tag(d), key_array, np.full(len(EFFECTS), -1, np.int64),
                  wall_motion_block(np.ascontiguousarray(walls, dtype=float), np.zeros((0, d)),
                                    None, None),
-                 spring_block(np.ascontiguousarray(walls, dtype=float), np.zeros((0, d)), 1))
+                 spring_block(np.ascontiguousarray(walls, dtype=float), np.zeros((0, d)), 1),
+                 empty_structure())
     kernel = stepper(sw) if compiled else stepper(sw).py_func
     dy = np.empty_like(y)
     ctl = control(0.0, n)

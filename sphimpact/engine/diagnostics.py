@@ -25,9 +25,11 @@ from sphimpact.physics.eos import internal_energy_table, table_internal_energy
 from sphimpact.physics.kernels import kernel_w
 
 PROBE_METHOD = "shepard"
-OK, NON_FINITE, NON_POSITIVE, ESCAPED, DT_COLLAPSE, INTERRUPTED = 0, 1, 2, 3, 4, 5
+OK, NON_FINITE, NON_POSITIVE, ESCAPED, DT_COLLAPSE, INTERRUPTED, PAIRS_FULL = range(7)
 FAILURE_QUANTITY = {NON_FINITE: "non-finite state", NON_POSITIVE: "non-positive density or volume",
-                    ESCAPED: "particle outside the domain", DT_COLLAPSE: "time step collapse"}
+                    ESCAPED: "particle outside the domain", DT_COLLAPSE: "time step collapse",
+                    PAIRS_FULL: "fluid-structure pair list full (fluid compressed against "
+                                "the structure far beyond its rest spacing)"}
 
 #: Rows of the diagnostics buffer (one column per step): time, step, probe
 #: pressures, interface probes (height and velocity, interleaved), mass,

@@ -24,6 +24,9 @@ One stage, out = L(ys), effect by effect (physics/effects.py):
     6. [gravity] body force m g (physics/gravity.py)
     7. [spring_wall] the wall's stage derivative under the force of step 5's
        wall pairs (physics/spring_wall.py); its state is stepped with y's
+       [structure] the boundary particles at the structure's stage state (step 2),
+       their pairs listed at each build; the fluid-structure pairs, then the
+       structure's stage derivative (physics/structure.py); stepped with y's
 
 Effects on demand: :func:`stepper` builds the stepper of one switch set
 (``Switches``, one field per registered effect plus the scheme's
@@ -69,7 +72,7 @@ from functools import lru_cache
 
 import numpy as np
 
-from sphimpact.engine.diagnostics import DT_COLLAPSE, record
+from sphimpact.engine.diagnostics import DT_COLLAPSE, PAIRS_FULL, record
 from sphimpact.engine.neighbours import (C_MIXED, C_SAME, C_WALL_OTHER, C_WALL_SAME,
                                          VERLET_SKIN, build_neighbour_list, cell_order,
                                          fluid_pair_geometry, reorder_particles, verlet_check,
@@ -93,6 +96,9 @@ from sphimpact.physics.shifting import (kernel_sums, phase_speed_max, shifting_f
                                         shifting_gradient_same)
 from sphimpact.physics.spring_wall import (probes_with_spring, record_spring, spring_derivative,
                                            spring_time_step, walls_with_spring)
+from sphimpact.physics.structure import (list_pairs, place_particles, record_structure,
+                                         structure_derivative, structure_pairs,
+                                         structure_time_step)
 from sphimpact.physics.wall_motion import probes_at, record_motion, walls_at
 from sphimpact.physics.walls import (ghost_list, ghost_positions, reflect_at_walls,
                                      update_ghosts, wall_standoff)
@@ -104,6 +110,7 @@ KSTANDOFF = key_index("numerics.wall_standoff")
 WL = effect_index("walls")          # their rows in par.effect_rows
 WM = effect_index("wall_motion")
 SW = effect_index("spring_wall")
+ST = effect_index("structure")
 
 # Where a step is (ctl.at), and what the stepper returns (its first value).
 AT_STEP, AT_DT, AT_STAGE, AT_STAGE_READY, AT_UPDATE, AT_RECORD, AT_FORCE = range(7)
@@ -121,10 +128,12 @@ Switches = namedtuple("Switches", list(SWITCH_NAMES) + ["same_variant", "riemann
 #: ``motion``: the moving walls (physics/wall_motion.WallMotion; empty without
 #: the wall_motion effect), ``walls`` being the wall table at rest; ``spring``:
 #: the spring-mounted wall and its state (physics/spring_wall.SpringWall; empty
-#: without the spring_wall effect).
+#: without the spring_wall effect); ``structure``: the elastic structure, its
+#: boundary particles and state (physics/structure.Structure; empty without
+#: the structure effect).
 Params = namedtuple("Params", ["cfl", "grav", "eta", "shift", "rk_a", "rk_b", "eos", "walls",
                                "gvec", "probe_pts", "iprobe", "lo", "hi", "nthr", "rows", "dtag",
-                               "keys", "effect_rows", "motion", "spring"])
+                               "keys", "effect_rows", "motion", "spring", "structure"])
 
 
 def switches_tag(sw: Switches) -> str:
@@ -144,6 +153,7 @@ def stepper(sw: Switches):
     SHIFTING = int(sw.shifting)
     WALL_MOTION = int(sw.wall_motion)
     SPRING = int(sw.spring_wall)
+    STRUCT = int(sw.structure)
     SAME = int(sw.same_variant)
     RIEMANN = int(sw.riemann)
 
@@ -194,6 +204,8 @@ def stepper(sw: Switches):
                     dt = time_step_limit(dt, hmin, par.grav)
                 if SPRING:
                     dt = spring_time_step(dt, par.spring, par.walls, y[:d], rho, c, h, n_own)
+                if STRUCT:
+                    dt = structure_time_step(dt, par.structure)
                 if mode == MODE_DT:
                     ctl.dt[0] = dt
                     return DONE, nl
@@ -249,6 +261,14 @@ def stepper(sw: Switches):
                         ysw = par.spring.ystage
                     drift = walls_with_spring(par.spring, par.walls, ysw)
                     walls = par.spring.walls_now
+                if STRUCT:
+                    # the structure's stage state and its boundary particles there
+                    yst = par.structure.y
+                    if s > 0:
+                        stage_state(par.structure.y, par.structure.ks, par.rk_a, s, dt,
+                                    par.structure.ystage)
+                        yst = par.structure.ystage
+                    drift = max(drift, place_particles(par.structure, yst))
                 valid, hmin, hmax = verlet_check(x, h, nl, drift)
                 if not valid:
                     if s == 0 and mode == MODE_ADVANCE and not sync and x.shape[1] > 1:
@@ -272,6 +292,8 @@ def stepper(sw: Switches):
                     ncand = nl.cand.shape[1]
                     nl = build_neighbour_list(x, h, phase, gsrc, gw, xg, skin,
                                               ncand + ncand // 4, nl.builds[0] + 1)
+                    if STRUCT:      # the fluid particles each boundary particle may meet
+                        list_pairs(par.structure, x, x.shape[1], SUPPORT * hmax + skin)
                 cij = nl.cand
                 cb = nl.bounds
                 pi, pj, rr, ff, ee, av = nl.pi, nl.pj, nl.r, nl.f, nl.e, nl.a
@@ -430,6 +452,11 @@ def stepper(sw: Switches):
                                   phase, nl.g_omega, nl.g_rho, nl.g_u, nl.g_p, nl.g_c,
                                   nl.g_v0, nl.g_phase, eos, par.gvec, domega, dq, nl.g_walls,
                                   -1, n_own, par.spring.force, dtag)
+                if STRUCT:
+                    # [structure] the boundary-particle pairs, then the structure's derivative
+                    npairs += structure_pairs(par.structure, x, omega, rho, u, p, c, h, v0,
+                                              phase, eos, par.gvec, domega, dq, GRAVITY)
+                    structure_derivative(par.structure, yst, par.structure.ks[s])
                 if GRAVITY:
                     body_force(m, par.gvec, dq)
                 if SPRING and sync and mode == MODE_ADVANCE:
@@ -447,6 +474,8 @@ def stepper(sw: Switches):
                 rk_update(y, ks, par.rk_b, dt)
                 if SPRING:
                     rk_update(par.spring.y, par.spring.ks, par.rk_b, dt)
+                if STRUCT:
+                    rk_update(par.structure.y, par.structure.ks, par.rk_b, dt)
                 t += dt
                 nstep += 1
                 if WALLS and par.keys[KREFLECT] > 0.5:
@@ -484,6 +513,10 @@ def stepper(sw: Switches):
                     record_motion(par.motion, t, ws.col, par.effect_rows[WM] - rows.probe)
                 if SPRING:
                     record_spring(par.spring, ws.col, par.effect_rows[SW] - rows.probe)
+                if STRUCT:
+                    record_structure(par.structure, ws.col, par.effect_rows[ST] - rows.probe)
+                    if status == 0 and par.structure.status[0] != 0:
+                        status = PAIRS_FULL
                 at = AT_STEP
                 if sync:
                     need = NEED_RECORD      # the all-rank probes, diagnostics and health

@@ -47,6 +47,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from sphimpact.errors import InputError
+
 from sphimpact.engine.assembly import DEGENERATE, Engine, snapshot_fields
 from sphimpact.engine.diagnostics import INTERRUPTED, NON_FINITE, n_record
 from sphimpact.engine.neighbours import cell_order, expire
@@ -138,6 +140,10 @@ class DecomposedEngine:
         self.rows = eng.rows
         self.n_col = eng.n_col
         self.effects = eng.effects
+        if "structure" in self.effects:
+            raise InputError("structure", "an elastic structure runs on one process only (its "
+                                          "loads are not yet summed over ranks): run without "
+                                          "mpiexec, or with one rank")
         self.columns = eng.columns
         self.shifting = bool(eng.switches.shifting)
         self.depth = max([1] + [effect(name).halo_supports for name in self.effects])

@@ -162,6 +162,23 @@ def _check_spring_wall(case, data: dict) -> None:
                                "spring-mounted wall ([wall]), not both: remove one")
 
 
+def _check_structure(case, data: dict) -> None:
+    """A structure needs a case that places one, and the scheme options its
+    boundary particles support (docs/METHOD.md §3.10)."""
+    if not data.get("structure"):
+        return
+    if not getattr(case, "has_structure", False):
+        raise err("structure", f"kind {case.kind!r} has no elastic structure; remove the "
+                               "[structure] table (kinds with one: elastic_obstacle_2d)")
+    if data.get("numerics", {}).get("renormalization", False):
+        raise err("numerics.renormalization", "the structure's boundary particles do not "
+                                              "enter the correction matrices: set "
+                                              "renormalization = false")
+    if data.get("numerics", {}).get("shifting", False):
+        raise err("numerics.shifting", "shifting does not see the structure's boundary "
+                                       "particles yet: set shifting = false")
+
+
 def _check_standoff(case, data: dict) -> None:
     """The wall standoff is a correction of the shifted transport velocity."""
     num = data.get("numerics", {})
@@ -325,6 +342,39 @@ EFFECTS: tuple[Effect, ...] = (
                  Column("spring_work", "J m-2", "work of the fluid on the spring-mounted wall "
                         "per unit wall area", reduce="max")),
         check=_check_spring_wall,
+    ),
+    Effect(
+        "structure",
+        "an elastic structure (co-rotational beam) coupled to the fluid through boundary "
+        "particles on its section: its state integrated in the RK stages, the fluid's "
+        "pressure back onto it (physics/structure.py)",
+        implied=lambda scene: bool(scene.data.get("structure")),
+        keys=(Key("structure.youngs_modulus", Num("Pa", lambda v: v > 0,
+                                                  "must be a positive Young's modulus in Pa"),
+                  1.0e6),
+              Key("structure.density", Num("kg/m^3", lambda v: v > 0,
+                                           "must be a positive density in kg/m^3"), 2500.0),
+              Key("structure.thickness", Num("m", lambda v: v > 0,
+                                             "must be a positive thickness in m"), 0.012),
+              Key("structure.elements", Num("", lambda v: v >= 1 and float(v).is_integer(),
+                                            "must be a whole number of beam elements >= 1"), 8),
+              Key("structure.self_weight", Bool(), False)),
+        dt_limit="dt <= 1.2 x the beam's central-difference limit 2 / omega_max",
+        columns=(Column("structure_dx", "m", "horizontal displacement of the structure's "
+                        "marker point", reduce="max"),
+                 Column("structure_dy", "m", "vertical displacement of the structure's "
+                        "marker point", reduce="max"),
+                 Column("structure_force_x", "N m-1", "horizontal force of the fluid on the "
+                        "structure per unit depth (last stage)", reduce="sum"),
+                 Column("structure_force_y", "N m-1", "vertical force of the fluid on the "
+                        "structure per unit depth (last stage)", reduce="sum"),
+                 Column("structure_work", "J m-1", "work of the fluid on the structure per "
+                        "unit depth", reduce="max"),
+                 Column("structure_kinetic", "J m-1", "kinetic energy of the structure per "
+                        "unit depth", reduce="max"),
+                 Column("structure_strain", "J m-1", "strain energy of the structure per unit "
+                        "depth", reduce="max")),
+        check=_check_structure,
     ),
     Effect(
         "cavitation",
