@@ -16,8 +16,6 @@ the point of the published curves (validation/elastic_obstacle_2d/).
 """
 from __future__ import annotations
 
-import math
-
 from sphimpact.cases.base import Case
 from sphimpact.cases.dam_break_2d import build_free_surface_tank, check_free_surface_phase, \
     check_lattice

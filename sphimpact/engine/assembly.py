@@ -28,7 +28,8 @@ from sphimpact.engine.integrator import INTEGRATORS, table_arrays
 from sphimpact.engine.neighbours import expire
 from sphimpact.engine.state import (StateLayout, control, empty_neighbour_list, primitives,
                                     workspace)
-from sphimpact.engine.stepper import (MODE_ADVANCE, MODE_DT, MODE_RHS, ST, SW, WL, WM, Params,
+from sphimpact.engine.stepper import (MODE_ADVANCE, MODE_DT, MODE_RHS, ST, SW, WL, WM, WP,
+                                      Params,
                                       Switches, stepper)
 from sphimpact.errors import InputError
 from sphimpact.jit import dim_tag
@@ -40,6 +41,7 @@ from sphimpact.physics.muscl import LIMITERS
 from sphimpact.physics.spring_wall import (engine_spring, probes_with_spring, record_spring,
                                            spring_block, walls_with_spring)
 from sphimpact.physics.structure import empty_structure, engine_structure, record_structure
+from sphimpact.physics.wall_panel import engine_panel, panel_block, record_panel
 from sphimpact.physics.wall_motion import (axis_wall, displaced_measure, domain_measure,
                                            engine_motion, probes_at, record_motion,
                                            wall_motion_block)
@@ -64,6 +66,9 @@ def active_effects(scene, setup) -> list[str]:
     if "wall_motion" in active and "walls" not in active:
         raise InputError("wall_motion.law", "a moving wall needs the walls effect: remove "
                                             "'walls' from effects.disable or set law = \"none\"")
+    if "wall_panel" in active and "walls" not in active:
+        raise InputError("panel.wall", "an elastic wall panel needs the walls effect: remove "
+                                       "'walls' from effects.disable or the [panel] table")
     if "spring_wall" in active and "walls" not in active:
         raise InputError("wall.name", "a spring-mounted wall needs the walls effect: remove "
                                       "'walls' from effects.disable or the [wall] table")
@@ -131,6 +136,7 @@ class Engine:
                                        probe_pts, len(rk_b), lo, hi)
         structure = engine_structure(scene, setup, "structure" in self.effects, len(rk_b),
                                      self.eta)
+        panel = engine_panel(scene, setup, "wall_panel" in self.effects, len(rk_b))
         eos = np.array(setup.eos, dtype=float)
         if "cavitation" not in self.effects:
             eos[:, PMIN] = -np.inf      # the floor is inert (physics/eos.py)
@@ -138,7 +144,7 @@ class Engine:
                              walls, gvec,
                              probe_pts, iprobe, lo, hi, 1, self.rows, dim_tag(d),
                              np.array(key_values(scene), dtype=float), effect_rows, motion,
-                             spring, structure)
+                             spring, structure, panel)
         self.kernel = stepper(self.switches)   # compiled on first use (or loaded from cache)
         self.n_pairs = 0
         self._nody = np.zeros((self.layout.n_rows, 0))
@@ -240,6 +246,8 @@ class Engine:
             record_spring(p.spring, col, p.effect_rows[SW] - self.rows.probe)
         if self.switches.structure and col.shape[0] > p.effect_rows[ST] + 6 - self.rows.probe:
             record_structure(p.structure, col, p.effect_rows[ST] - self.rows.probe)
+        if self.switches.wall_panel and col.shape[0] > p.effect_rows[WP] + 4 - self.rows.probe:
+            record_panel(p.panel, col, p.effect_rows[WP] - self.rows.probe)
         return out
 
     def domain_measure(self, times, buf=None):
@@ -380,7 +388,7 @@ def evaluate_rhs(y, phase, eos, walls, gvec, eta, sw: Switches, shift=2.0, compi
                  wall_motion_block(np.ascontiguousarray(walls, dtype=float), np.zeros((0, d)),
                                    None, None),
                  spring_block(np.ascontiguousarray(walls, dtype=float), np.zeros((0, d)), 1),
-                 empty_structure())
+                 empty_structure(), panel_block(None, 0, 0, 0, 0, 0, 0, 0, 0))
     kernel = stepper(sw) if compiled else stepper(sw).py_func
     dy = np.empty_like(y)
     ctl = control(0.0, n)

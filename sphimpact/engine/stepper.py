@@ -27,6 +27,9 @@ One stage, out = L(ys), effect by effect (physics/effects.py):
        [structure] the boundary particles at the structure's stage state (step 2),
        their pairs listed at each build; the fluid-structure pairs, then the
        structure's stage derivative (physics/structure.py); stepped with y's
+       [wall_panel] the panel's ghosts carry its velocity (after each ghost update),
+       the wall loop sums the force per ghost, the modal loads and the panel's
+       stage derivative (physics/wall_panel.py); stepped with y's
 
 Effects on demand: :func:`stepper` builds the stepper of one switch set
 (``Switches``, one field per registered effect plus the scheme's
@@ -55,9 +58,12 @@ resume where it stopped (``ctl.at``, ``ctl.stage``):
     NEED_RECORD  the local probes and diagnostics are in ws.col (partial
                  sums, ws.pden) and ws.fillmin: the driver reduces them into
                  the step's column of buf and the health status into ctl
-    NEED_FORCE   [spring_wall] a stage's pair loops are done: the driver sums
-                 the ranks' forces on the spring-mounted wall (par.spring.force),
-                 the stepper then takes the wall's stage derivative
+    NEED_FORCE   [spring_wall, structure] a stage's pair loops are done: the
+                 driver sums the ranks' forces on the spring-mounted wall
+                 (par.spring.force), on the structure's boundary particles
+                 (par.structure.fb, .total) and the wall panel's modal loads
+                 (par.panel.q, .total), the stepper then takes their stage
+                 derivatives
 
 ``kernel(MODE_RHS, ...)`` evaluates L(y) once into dy (tests, the final
 filling ratio); ``kernel(MODE_DT, ...)`` puts the time step of y (over the
@@ -100,6 +106,8 @@ from sphimpact.physics.structure import (list_pairs, place_particles, record_str
                                          structure_derivative, structure_pairs,
                                          structure_time_step)
 from sphimpact.physics.wall_motion import probes_at, record_motion, walls_at
+from sphimpact.physics.wall_panel import (panel_derivative, panel_ghosts, panel_loads,
+                                          panel_time_step, record_panel)
 from sphimpact.physics.walls import (ghost_list, ghost_positions, reflect_at_walls,
                                      update_ghosts, wall_standoff)
 
@@ -111,6 +119,7 @@ WL = effect_index("walls")          # their rows in par.effect_rows
 WM = effect_index("wall_motion")
 SW = effect_index("spring_wall")
 ST = effect_index("structure")
+WP = effect_index("wall_panel")
 
 # Where a step is (ctl.at), and what the stepper returns (its first value).
 AT_STEP, AT_DT, AT_STAGE, AT_STAGE_READY, AT_UPDATE, AT_RECORD, AT_FORCE = range(7)
@@ -130,10 +139,11 @@ Switches = namedtuple("Switches", list(SWITCH_NAMES) + ["same_variant", "riemann
 #: the spring-mounted wall and its state (physics/spring_wall.SpringWall; empty
 #: without the spring_wall effect); ``structure``: the elastic structure, its
 #: boundary particles and state (physics/structure.Structure; empty without
-#: the structure effect).
+#: the structure effect); ``panel``: the elastic wall panel and its modal
+#: state (physics/wall_panel.Panel; empty without the wall_panel effect).
 Params = namedtuple("Params", ["cfl", "grav", "eta", "shift", "rk_a", "rk_b", "eos", "walls",
                                "gvec", "probe_pts", "iprobe", "lo", "hi", "nthr", "rows", "dtag",
-                               "keys", "effect_rows", "motion", "spring", "structure"])
+                               "keys", "effect_rows", "motion", "spring", "structure", "panel"])
 
 
 def switches_tag(sw: Switches) -> str:
@@ -154,6 +164,7 @@ def stepper(sw: Switches):
     WALL_MOTION = int(sw.wall_motion)
     SPRING = int(sw.spring_wall)
     STRUCT = int(sw.structure)
+    PANEL = int(sw.wall_panel)
     SAME = int(sw.same_variant)
     RIEMANN = int(sw.riemann)
 
@@ -206,6 +217,8 @@ def stepper(sw: Switches):
                     dt = spring_time_step(dt, par.spring, par.walls, y[:d], rho, c, h, n_own)
                 if STRUCT:
                     dt = structure_time_step(dt, par.structure)
+                if PANEL:
+                    dt = panel_time_step(dt, par.panel, par.walls, y[:d], rho, c, h, n_own)
                 if mode == MODE_DT:
                     ctl.dt[0] = dt
                     return DONE, nl
@@ -222,9 +235,16 @@ def stepper(sw: Switches):
                 s = 0
                 at = AT_STAGE
             if at == AT_FORCE:
-                # [spring_wall] resumed with the all-rank force of stage s
-                ysf = par.spring.y if s == 0 else par.spring.ystage
-                spring_derivative(par.spring, par.walls, ysf, par.spring.ks[s])
+                # [spring_wall, structure] resumed with the all-rank forces of stage s
+                if SPRING:
+                    ysf = par.spring.y if s == 0 else par.spring.ystage
+                    spring_derivative(par.spring, par.walls, ysf, par.spring.ks[s])
+                if STRUCT:
+                    ysf = par.structure.y if s == 0 else par.structure.ystage
+                    structure_derivative(par.structure, ysf, par.structure.ks[s])
+                if PANEL:
+                    ysf = par.panel.y if s == 0 else par.panel.ystage
+                    panel_derivative(par.panel, ysf, par.panel.ks[s])
                 s += 1
                 at = AT_STAGE if s < nstage else AT_UPDATE
             while at == AT_STAGE or at == AT_STAGE_READY:
@@ -269,6 +289,12 @@ def stepper(sw: Switches):
                                     par.structure.ystage)
                         yst = par.structure.ystage
                     drift = max(drift, place_particles(par.structure, yst))
+                if PANEL:
+                    # the panel's stage state (its ghosts carry its velocity)
+                    ysp = par.panel.y
+                    if s > 0:
+                        stage_state(par.panel.y, par.panel.ks, par.rk_a, s, dt, par.panel.ystage)
+                        ysp = par.panel.ystage
                 valid, hmin, hmax = verlet_check(x, h, nl, drift)
                 if not valid:
                     if s == 0 and mode == MODE_ADVANCE and not sync and x.shape[1] > 1:
@@ -311,6 +337,8 @@ def stepper(sw: Switches):
                 if WALLS:
                     update_ghosts(x, v0, u, omega, rho, p, c, h, phase, eos, walls, par.gvec,
                                   nl, SUPPORT * hmax)
+                    if PANEL:
+                        panel_ghosts(par.panel, ysp, nl, x, walls)
                     k_ws = wall_pair_geometry(cij, cb[C_WALL_SAME], cb[C_WALL_SAME + 1], x, h,
                                               nl.g_x, nl.g_h, nl.g_active, pi, pj, rr, ee, ff,
                                               k_s, dtag)
@@ -355,6 +383,8 @@ def stepper(sw: Switches):
                     if WALLS:   # the ghosts' transport velocity mirrors the shifted one
                         update_ghosts(x, v0, u, omega, rho, p, c, h, phase, eos, walls,
                                       par.gvec, nl, SUPPORT * hmax)
+                        if PANEL:
+                            panel_ghosts(par.panel, ysp, nl, x, walls)
                 if MUSCL:
                     bsame, grad = ws.bsame, ws.grad
                     bsame.fill(0.0)
@@ -441,6 +471,20 @@ def stepper(sw: Switches):
                                     phase, nl.g_omega, nl.g_rho, nl.g_u, nl.g_p, nl.g_c,
                                     nl.g_v0, nl.g_phase, eos, par.gvec, domega, dq, nl.g_walls,
                                     par.spring.row[0], n_own, fsum, dtag)
+                elif WALLS and PANEL:
+                    # [wall_panel] the wall loop also sums the fluid's force per ghost
+                    fg = np.zeros((d, nl.g_src.shape[0]))
+                    if GRAVITY:
+                        F.wall_ac_g_fg(k_s, k_w, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
+                                       phase, nl.g_omega, nl.g_rho, nl.g_u, nl.g_p, nl.g_c,
+                                       nl.g_v0, nl.g_phase, eos, par.gvec, domega, dq,
+                                       nl.g_walls, -1, n_own, fg, dtag)
+                    else:
+                        F.wall_ac_fg(k_s, k_w, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
+                                     phase, nl.g_omega, nl.g_rho, nl.g_u, nl.g_p, nl.g_c,
+                                     nl.g_v0, nl.g_phase, eos, par.gvec, domega, dq, nl.g_walls,
+                                     -1, n_own, fg, dtag)
+                    panel_loads(par.panel, ysp, nl, x, walls, fg)
                 elif WALLS:
                     if GRAVITY:
                         F.wall_ac_g(k_s, k_w, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
@@ -453,18 +497,21 @@ def stepper(sw: Switches):
                                   nl.g_v0, nl.g_phase, eos, par.gvec, domega, dq, nl.g_walls,
                                   -1, n_own, par.spring.force, dtag)
                 if STRUCT:
-                    # [structure] the boundary-particle pairs, then the structure's derivative
+                    # [structure] the boundary-particle pairs of the owned particles
                     npairs += structure_pairs(par.structure, x, omega, rho, u, p, c, h, v0,
-                                              phase, eos, par.gvec, domega, dq, GRAVITY)
-                    structure_derivative(par.structure, yst, par.structure.ks[s])
+                                              phase, eos, par.gvec, domega, dq, GRAVITY, n_own)
                 if GRAVITY:
                     body_force(m, par.gvec, dq)
-                if SPRING and sync and mode == MODE_ADVANCE:
-                    at = AT_FORCE           # the all-rank force on the wall first
+                if (SPRING or STRUCT or PANEL) and sync and mode == MODE_ADVANCE:
+                    at = AT_FORCE           # the all-rank force on the wall / structure first
                     need = NEED_FORCE
                     break
                 if SPRING:
                     spring_derivative(par.spring, par.walls, ysw, par.spring.ks[s])
+                if STRUCT:
+                    structure_derivative(par.structure, yst, par.structure.ks[s])
+                if PANEL:
+                    panel_derivative(par.panel, ysp, par.panel.ks[s])
                 # ---------------- end of the stage ----------------
                 s += 1
                 at = AT_STAGE if s < nstage else AT_UPDATE
@@ -476,6 +523,8 @@ def stepper(sw: Switches):
                     rk_update(par.spring.y, par.spring.ks, par.rk_b, dt)
                 if STRUCT:
                     rk_update(par.structure.y, par.structure.ks, par.rk_b, dt)
+                if PANEL:
+                    rk_update(par.panel.y, par.panel.ks, par.rk_b, dt)
                 t += dt
                 nstep += 1
                 if WALLS and par.keys[KREFLECT] > 0.5:
@@ -517,6 +566,8 @@ def stepper(sw: Switches):
                     record_structure(par.structure, ws.col, par.effect_rows[ST] - rows.probe)
                     if status == 0 and par.structure.status[0] != 0:
                         status = PAIRS_FULL
+                if PANEL:
+                    record_panel(par.panel, ws.col, par.effect_rows[WP] - rows.probe)
                 at = AT_STEP
                 if sync:
                     need = NEED_RECORD      # the all-rank probes, diagnostics and health

@@ -47,8 +47,6 @@ from __future__ import annotations
 
 import numpy as np
 
-from sphimpact.errors import InputError
-
 from sphimpact.engine.assembly import DEGENERATE, Engine, snapshot_fields
 from sphimpact.engine.diagnostics import INTERRUPTED, NON_FINITE, n_record
 from sphimpact.engine.neighbours import cell_order, expire
@@ -140,10 +138,6 @@ class DecomposedEngine:
         self.rows = eng.rows
         self.n_col = eng.n_col
         self.effects = eng.effects
-        if "structure" in self.effects:
-            raise InputError("structure", "an elastic structure runs on one process only (its "
-                                          "loads are not yet summed over ranks): run without "
-                                          "mpiexec, or with one rank")
         self.columns = eng.columns
         self.shifting = bool(eng.switches.shifting)
         self.depth = max([1] + [effect(name).halo_supports for name in self.effects])
@@ -383,8 +377,16 @@ class DecomposedEngine:
             elif need == NEED_STATE:
                 self._exchange(self.y)
             elif need == NEED_FORCE:
-                # [spring_wall] the wall pairs of every rank's owned particles
-                comm.Allreduce(MPI.IN_PLACE, e.params.spring.force, MPI.SUM)
+                # [spring_wall, structure] the wall / structure pairs of every
+                # rank's owned particles
+                if e.switches.spring_wall:
+                    comm.Allreduce(MPI.IN_PLACE, e.params.spring.force, MPI.SUM)
+                if e.switches.structure:
+                    comm.Allreduce(MPI.IN_PLACE, e.params.structure.fb, MPI.SUM)
+                    comm.Allreduce(MPI.IN_PLACE, e.params.structure.total, MPI.SUM)
+                if e.switches.wall_panel:
+                    comm.Allreduce(MPI.IN_PLACE, e.params.panel.q, MPI.SUM)
+                    comm.Allreduce(MPI.IN_PLACE, e.params.panel.total, MPI.SUM)
             elif need == NEED_RECORD:
                 nstep = int(ctl.step[0])
                 # the step's start state

@@ -179,6 +179,31 @@ def _check_structure(case, data: dict) -> None:
                                        "particles yet: set shifting = false")
 
 
+def _check_wall_panel(case, data: dict) -> None:
+    """A wall panel names a wall of a 2D scene, its span increases, and the
+    wall is not also moved (docs/METHOD.md §3.11)."""
+    pn = data.get("panel", {})
+    if not pn:
+        return
+    names = case.wall_names(data)
+    if case.dim != 2:
+        raise err("panel", f"an elastic wall panel is 2D; kind {case.kind!r} is {case.dim}D: "
+                           "remove the [panel] table")
+    if "wall" not in pn:
+        raise err("panel.wall", f"missing: name the wall holding the panel, one of "
+                                f"{', '.join(names)}")
+    if pn["wall"] not in names:
+        raise err("panel.wall", f"unknown wall {pn['wall']!r} for kind {case.kind!r}; its "
+                                f"walls: {', '.join(names) or 'none'}")
+    lo, hi = pn.get("bottom", 0.0), pn.get("top", 1.0)
+    if not hi > lo:
+        raise err("panel.top", f"must be above panel.bottom = {lo!r} m (the span along the "
+                               f"wall; got {hi!r})")
+    if data.get("wall") or data.get("wall_motion", {}).get("law", "none") != "none":
+        raise err("panel.wall", "a scene with a wall panel has no spring-mounted or moving "
+                                "wall ([wall], [wall_motion]): remove one")
+
+
 def _check_standoff(case, data: dict) -> None:
     """The wall standoff is a correction of the shifted transport velocity."""
     num = data.get("numerics", {})
@@ -365,9 +390,9 @@ EFFECTS: tuple[Effect, ...] = (
                  Column("structure_dy", "m", "vertical displacement of the structure's "
                         "marker point", reduce="max"),
                  Column("structure_force_x", "N m-1", "horizontal force of the fluid on the "
-                        "structure per unit depth (last stage)", reduce="sum"),
+                        "structure per unit depth (last stage)", reduce="max"),
                  Column("structure_force_y", "N m-1", "vertical force of the fluid on the "
-                        "structure per unit depth (last stage)", reduce="sum"),
+                        "structure per unit depth (last stage)", reduce="max"),
                  Column("structure_work", "J m-1", "work of the fluid on the structure per "
                         "unit depth", reduce="max"),
                  Column("structure_kinetic", "J m-1", "kinetic energy of the structure per "
@@ -375,6 +400,39 @@ EFFECTS: tuple[Effect, ...] = (
                  Column("structure_strain", "J m-1", "strain energy of the structure per unit "
                         "depth", reduce="max")),
         check=_check_structure,
+    ),
+    Effect(
+        "wall_panel",
+        "an elastic panel in a wall (a clamped plate strip, clamped-clamped beam modes, "
+        "geometrically linear): its ghosts carry its velocity, the wall pairs' force loads "
+        "its modes, its state integrated in the RK stages (physics/wall_panel.py)",
+        implied=lambda scene: bool(scene.data.get("panel")),
+        keys=(Key("panel.wall", WallRef(), ""),
+              Key("panel.bottom", Num("m"), 0.0),
+              Key("panel.top", Num("m"), 1.0),
+              Key("panel.thickness", Num("m", lambda v: v > 0,
+                                         "must be a positive thickness in m"), 0.1),
+              Key("panel.youngs_modulus", Num("Pa", lambda v: v > 0,
+                                              "must be a positive Young's modulus in Pa"), 1.0e10),
+              Key("panel.density", Num("kg/m^3", lambda v: v > 0,
+                                       "must be a positive density in kg/m^3"), 700.0),
+              Key("panel.modes", Num("", lambda v: 1 <= v <= 12 and float(v).is_integer(),
+                                     "must be a whole number of modes from 1 to 12"), 4),
+              Key("panel.damping_ratio", Num("", lambda v: 0 <= v < 1,
+                                             "must be a damping ratio in [0, 1)"), 0.0)),
+        dt_limit="dt <= 1 / omega of the panel's highest mode; dt <= rho_s t / max rho c near it",
+        columns=(Column("panel_deflection", "m", "deflection of the wall panel at mid-span "
+                        "along the wall's inward normal", reduce="max"),
+                 Column("panel_deflection_max", "m", "deflection of largest magnitude along "
+                        "the wall panel's span (signed)", reduce="max"),
+                 Column("panel_force", "N m-1", "normal force of the fluid on the wall panel "
+                        "per unit depth, along the wall's inward normal (last stage)",
+                        reduce="max"),
+                 Column("panel_work", "J m-1", "work of the fluid on the wall panel per unit "
+                        "depth", reduce="max"),
+                 Column("panel_energy", "J m-1", "kinetic + strain energy of the wall panel per "
+                        "unit depth", reduce="max")),
+        check=_check_wall_panel,
     ),
     Effect(
         "cavitation",

@@ -196,7 +196,8 @@ def same_phase_loop(muscl: bool, limiter: int, riemann: int, hydrostatic: bool):
 
 
 @lru_cache(maxsize=None)
-def contact_loop(riemann: int, hydrostatic: bool, wall: bool, force: bool = False):
+def contact_loop(riemann: int, hydrostatic: bool, wall: bool, force: bool = False,
+                 per_ghost: bool = False):
     """Serial loop over contact pairs: two phases (Leduc et al. 2009) or a wall
     ghost. First-order states (carried to the pair midpoint along the
     hydrostatic gradient when ``hydrostatic``), contact-moving interface, no
@@ -204,8 +205,11 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool, force: bool = Fals
     ``force``, the reaction of the pairs whose ghost mirrors in wall ``frow``
     (gwalls: the ghosts' mirror walls) and whose particle is owned (i < nown:
     under MPI each pair is summed on one rank) is summed into fsum (d,): the
-    fluid's force on that wall (physics/spring_wall.py). Without it gwalls,
-    frow, nown and fsum are not read."""
+    fluid's force on that wall (physics/spring_wall.py). With ``per_ghost``
+    instead, the reaction of every owned pair is summed per ghost into fsum
+    (d, n_ghost) (the loads of an elastic wall panel, physics/wall_panel.py;
+    gwalls and frow not read). Without either, gwalls, frow, nown and fsum
+    are not read."""
 
     def loop(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee,
              omegar, rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
@@ -244,7 +248,9 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool, force: bool = Fals
             vi = 0.0  # (u* e - v0_i).A
             vj = 0.0
             on = False
-            if force and i < nown:   # the ghost mirrors in the spring-mounted wall
+            if per_ghost and i < nown:
+                on = True
+            elif force and i < nown:   # the ghost mirrors in the spring-mounted wall
                 for sm in range(gwalls.shape[1]):
                     if gwalls[j, sm] == frow:
                         on = True
@@ -253,7 +259,9 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool, force: bool = Fals
                 dq[a, i] -= fq
                 if not wall:
                     dq[a, j] += fq
-                if force and on:
+                if per_ghost and on:
+                    fsum[a, j] += fq
+                elif force and on:
                     fsum[a] += fq
                 vi += (us * ee[a, k] - v0e[a, i]) * av[a, k]
                 if not wall:
@@ -263,7 +271,7 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool, force: bool = Fals
                 domega[j] -= 2.0 * w * vj
 
     tag = ("wall_" if wall else "iface_") + ("ac" if riemann == ACOUSTIC else "ex") + (
-        "_g" if hydrostatic else "") + ("_f" if force else "")
+        "_g" if hydrostatic else "") + ("_f" if force else "") + ("_fg" if per_ghost else "")
     return variant(loop, tag)
 
 
@@ -280,7 +288,8 @@ def same_phase_tag(muscl: bool, limiter: int, riemann: int, hydrostatic: bool) -
 # ac/ex acoustic / exact Riemann solver; g hydrostatic (gravity) states.
 # Arguments: (k0, k1, pair arrays pi, pj, r, e, A, fluid state omega, rho, u,
 # p, c, v0, phase, [contact loops: the state of j: fluid or ghost], eos, ...);
-# f: a wall loop that also sums the force on the spring-mounted wall.
+# f: a wall loop that also sums the force on the spring-mounted wall; fg: per ghost
+# (the loads of an elastic wall panel).
 same_fo_ac = same_phase_loop(False, 0, ACOUSTIC, False)
 same_fo_ex = same_phase_loop(False, 0, EXACT, False)
 same_fo_ac_g = same_phase_loop(False, 0, ACOUSTIC, True)
@@ -297,6 +306,8 @@ wall_ac = contact_loop(ACOUSTIC, False, True)
 wall_ac_g = contact_loop(ACOUSTIC, True, True)
 wall_ac_f = contact_loop(ACOUSTIC, False, True, True)      # f: the force on a spring wall
 wall_ac_g_f = contact_loop(ACOUSTIC, True, True, True)
+wall_ac_fg = contact_loop(ACOUSTIC, False, True, False, True)   # fg: per-ghost forces (panel)
+wall_ac_g_fg = contact_loop(ACOUSTIC, True, True, False, True)
 
 
 @njit(cache=True)

@@ -44,8 +44,10 @@ while the fluid and the structure have moved less than the skin allows (the
 structure's largest displacement since the build is the stepper's wall
 drift, engine/neighbours.py verlet_check).
 
-2D only (a beam); one process (the structure's loads would be summed over
-ranks like the spring wall's; not done yet: an input error over MPI ranks).
+2D only (a beam). Over MPI ranks each rank sums the pairs of its owned
+particles, the driver all-reduces the boundary particles' forces at the
+stage's force sync point (as the spring wall's), and every rank integrates
+the same structure state.
 """
 from __future__ import annotations
 
@@ -302,11 +304,13 @@ def list_pairs(st, x, n, cut):
 
 
 @njit(cache=True)
-def structure_pairs(st, x, omega, rho, u, p, c, h, v0, phase, eos, gvec, domega, dq, hydrostatic):
-    """The fluid-structure pairs (module docstring): the fluid's terms into
-    domega and dq, the reaction on each boundary particle into st.fb, and
-    the total force and power into st.total. Returns the pairs inside the
-    support."""
+def structure_pairs(st, x, omega, rho, u, p, c, h, v0, phase, eos, gvec, domega, dq, hydrostatic,
+                    n_own):
+    """The fluid-structure pairs of the owned particles i < n_own (module
+    docstring): the fluid's terms into domega and dq, the reaction on each
+    boundary particle into st.fb, and the total force and power into
+    st.total (under MPI each rank's share: the driver sums them over the
+    ranks). Returns the pairs inside the support."""
     npair = 0
     st.fb[:] = 0.0
     fx = 0.0
@@ -321,6 +325,8 @@ def structure_pairs(st, x, omega, rho, u, p, c, h, v0, phase, eos, gvec, domega,
         fby = 0.0
         for jc in range(st.ncand[k]):
             i = st.cand[k, jc]
+            if i >= n_own:
+                continue
             rx = xbk - x[0, i]
             ry = ybk - x[1, i]
             r2 = rx * rx + ry * ry

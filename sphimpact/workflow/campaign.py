@@ -85,7 +85,13 @@ _GENERIC_SCALED = {"numerics.dx": "length", "numerics.t_end": "time",
                    "wall_motion.velocity": "velocity", "wall_motion.ramp_time": "time",
                    "wall_motion.amplitude": "length", "wall_motion.period": "time",
                    "wall_motion.start": "time", "wall_motion.times": "time",
-                   "wall_motion.displacements": "length"}
+                   "wall_motion.displacements": "length",
+                   # elastic structures (physics/structure.py, wall_panel.py): lengths,
+                   # and E as a pressure (/lambda under CFS: the Cauchy number
+                   # E / (rho g L) kept; unscaled under PFS, the same material)
+                   "structure.thickness": "length", "structure.youngs_modulus": "pressure",
+                   "panel.bottom": "length", "panel.top": "length",
+                   "panel.thickness": "length", "panel.youngs_modulus": "pressure"}
 
 
 def _quantity_of(scene: Scene, path: tuple) -> str | None:

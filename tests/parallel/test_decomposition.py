@@ -217,6 +217,27 @@ def test_spring_wall_run_on_ranks_equals_serial(mpiexec, clean_env, tmp_path):
             assert _rel(ds[name], ref.snapshots[name]) < 1e-11, name
 
 
+def test_elastic_structure_run_on_ranks_equals_serial(mpiexec, clean_env, tmp_path):
+    """The elastic obstacle (structure): each rank sums its owned particles'
+    structure pairs, the boundary particles' forces are summed over the ranks
+    at every stage (the NEED_FORCE sync point) and every rank integrates the
+    same structure state, so the run equals the serial one (1e-10: the sums'
+    order differs)."""
+    sets = ["numerics.dx=0.006", "geometry.column_width=0.144", "geometry.column_height=0.288",
+            "numerics.t_end=0.2", "output.snapshot_every=0.05"]
+    ref = simulate(load_scene("elastic_obstacle_2d", sets))
+    args = ["elastic_obstacle_2d"] + [a for s in sets for a in ("--set", s)]
+    with _run_on_ranks(mpiexec, clean_env, 2, args, tmp_path) as ds:
+        assert "structure" in ds.attrs["effects"]
+        assert int(ds.attrs["n_steps"]) == ref.n_steps
+        tip = ref.columns["structure_dx"][1]
+        assert np.max(tip) > 0.01                           # the obstacle bent
+        assert _rel(ds["structure_dx"], tip) < 1e-10
+        assert _rel(ds["structure_force_x"][1:], ref.columns["structure_force_x"][1][1:]) < 1e-10
+        for name in ("x", "u", "p"):
+            assert _rel(ds[name], ref.snapshots[name]) < 1e-10, name
+
+
 def test_wave_impact_on_two_ranks_equals_serial(mpiexec, clean_env, tmp_path):
     """The pocket check gathers the particles from every rank and each rank
     relabels its rows by particle id: the same closure, pocket and run."""

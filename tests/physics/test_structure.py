@@ -163,7 +163,7 @@ def test_fluid_structure_pairs_conserve_momentum():
     dq = np.zeros((2, n))
     domega = np.zeros(n)
     npair = S.structure_pairs(st, x, omega, rho, u, p, c, h, u, np.zeros(n, np.int64), eos,
-                              np.array([0.0, -9.81]), domega, dq, True)
+                              np.array([0.0, -9.81]), domega, dq, True, n)
     assert npair > 100
     scale = np.abs(st.fb).sum()
     assert np.abs(dq.sum(axis=1) + st.total[:2]).max() < 1e-13 * scale
