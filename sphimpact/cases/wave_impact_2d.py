@@ -92,6 +92,8 @@ class WaveImpact2D(Case):
         ("Resolution", "sphimpact.report.wave_impact:section_resolution"),
         ("Pressure and velocity fields (paper Figs 8 and 13)",
          "sphimpact.report.wave_impact:section_fields"),
+        ("Rigid wall against an elastic wall panel (hydro-elasticity)",
+         "sphimpact.report.wave_panel:section_panel"),
         ("Void diagnostics", "sphimpact.report.gas_pocket:section_void"),
     )
 
@@ -241,6 +243,15 @@ class WaveImpact2D(Case):
             out["wall_pressure_max"] = float(np.nanmax(wp))
             out["wall_pressure_min"] = float(np.nanmin(wp))
             out["wall_impulse"] = wall_impulse(t, z, wp, p0)
+        if "panel_deflection_max" in ds:
+            # [wall_panel] the deflection of largest magnitude and the impulse of
+            # the fluid's normal force on the panel (N s/m, along the inward normal)
+            w = np.asarray(ds["panel_deflection_max"].values, dtype=float)
+            k = int(np.nanargmax(np.abs(w)))
+            out["panel_w_max"] = float(w[k])
+            out["panel_w_max_time"] = float(t[k])
+            out["panel_impulse"] = float(np.trapezoid(
+                np.nan_to_num(np.asarray(ds["panel_force"].values, dtype=float)), t))
         if "p" in ds and "phase" in ds:
             # tension: the lowest liquid pressure in the snapshots (absolute; a
             # liquid without a cavitation model can go below 0, docs/METHOD.md §8.6)

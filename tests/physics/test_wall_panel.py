@@ -170,3 +170,25 @@ def test_panel_span_off_the_wall_is_an_input_error():
     with pytest.raises(InputError) as e:
         simulate(scene)
     assert e.value.field == "panel.bottom"
+
+
+def test_panel_keys_scale_with_the_flow_under_cfs():
+    """campaigns/wave_panel.toml at 1:40: under complete Froude scaling the
+    panel's span and thickness are lengths (/40) and E a pressure (/40: the
+    Cauchy number E / (rho g L) kept), its density unscaled; then the modes'
+    frequencies scale as 1/sqrt(time) (x sqrt(40)), as the flow's."""
+    from pathlib import Path
+
+    from sphimpact.workflow.campaign import load_campaign
+    runs = {r.name: r for r in load_campaign(Path(__file__).resolve().parents[2]
+                                             / "campaigns" / "wave_panel.toml").runs}
+    fs = runs["soft_dx0.25"].scene.data["panel"]
+    ms = runs["CFS_soft_dx0.25"].scene.data["panel"]
+    for k in ("bottom", "top", "thickness", "youngs_modulus"):
+        assert ms[k] == pytest.approx(fs[k] / 40, rel=1e-12), k
+    assert ms["density"] == fs["density"]
+    w_fs = P.panel_block(0, fs["bottom"], fs["top"], 1, fs["thickness"], fs["youngs_modulus"],
+                         fs["density"], 2, 4).omega
+    w_ms = P.panel_block(0, ms["bottom"], ms["top"], 1, ms["thickness"], ms["youngs_modulus"],
+                         ms["density"], 2, 4).omega
+    assert w_ms / w_fs == pytest.approx([np.sqrt(40)] * 2, rel=1e-12)

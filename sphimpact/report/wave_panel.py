@@ -1,0 +1,109 @@
+"""Report section of the hydro-elastic question (docs/METHOD.md §3.11, §8.9):
+the breaking-wave impact on a rigid wall against the same impact on a wall
+with an elastic panel (physics/wall_panel.py), everything at full scale
+(model-scale runs Froude-scaled back as in report/wave_impact.py; the panel's
+deflection x lambda). Per resolution and scale: pocket pressure and panel
+deflection against time; a table of the first pocket peak, the wall impulse
+and the panel's largest deflection, each elastic run against the rigid run
+of the same dx and scale."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+
+from sphimpact.report.builder import Sweep
+from sphimpact.report.common import _esc, _Figures, _html_table
+from sphimpact.report.wave_impact import _fs, _series
+
+
+def _panel(run) -> dict:
+    """E, thickness of the run's panel (empty: a rigid wall)."""
+    pn = run.scene.data.get("panel") or {}
+    return {"E": pn.get("youngs_modulus", math.nan), "t": pn.get("thickness", math.nan)}
+
+
+def _deflection(sweep: Sweep, run):
+    """(full-scale time, full-scale mid-span deflection) of an elastic run, or None."""
+    from sphimpact.io.store import read_run
+    ds = read_run(sweep.path / str(run.row["file"]), load=False)
+    try:
+        if "panel_deflection" not in ds:
+            return None
+        lam = run.ratio
+        return (np.asarray(ds["time"].values, dtype=float) * math.sqrt(lam),
+                np.asarray(ds["panel_deflection"].values, dtype=float) * lam)
+    finally:
+        ds.close()
+
+
+def section_panel(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
+    elastic = [r for r in runs if r.scene.data.get("panel")]
+    if not elastic:
+        return None
+    key = lambda r: (round(r.dx * r.ratio, 9), r.law)       # noqa: E731  (dx at full scale, law)
+    rigid = {key(r): r for r in runs if not r.scene.data.get("panel")}
+    groups = sorted({key(r) for r in elastic})
+    fig = figs.figure(9.0, 3.2 * len(groups))
+    axes = np.atleast_2d(fig.subplots(len(groups), 2, squeeze=False))
+    rows = []
+    for (dxfs, law), (ax_p, ax_w) in zip(groups, axes):
+        members = ([rigid[(dxfs, law)]] if (dxfs, law) in rigid else []) + sorted(
+            [r for r in elastic if key(r) == (dxfs, law)], key=lambda r: -_panel(r)["E"])
+        base = None
+        for k, r in enumerate(members):
+            d = _series(sweep, r)
+            fs = _fs(r, d)
+            pn = _panel(r)
+            label = r.name if not r.scene.data.get("panel") else (
+                f"{r.name} (E {pn['E'] * r.ratio:.3g} Pa at full scale)")
+            ax_p.plot(d["t"], d["pocket"] / 1e3, color=f"C{k}", lw=1.3, label=label)
+            wd = _deflection(sweep, r)
+            if wd is not None:
+                ax_w.plot(wd[0], 1e3 * wd[1], color=f"C{k}", lw=1.3, label=label)
+            s = d["summary"]
+            row = {"case": r.name, "law": r.law, "dx_fs_m": dxfs,
+                   "E_fs_Pa": pn["E"] * r.ratio if np.isfinite(pn["E"]) else math.nan,
+                   "pocket_peak_fs_Pa": fs["pocket_peak_fs_Pa"],
+                   "impulse_fs_Ns_m": fs["impulse_fs_Ns_m"],
+                   "panel_w_max_fs_m": s.get("panel_w_max", math.nan) * r.ratio,
+                   "panel_w_max_fs_s": s.get("panel_w_max_time", math.nan) * math.sqrt(r.ratio),
+                   "wall_s": float(r.row.get("wall_time_s", np.nan))}
+            if base is None and not r.scene.data.get("panel"):
+                base = row
+            elif base is not None:
+                row["peak_vs_rigid"] = row["pocket_peak_fs_Pa"] / base["pocket_peak_fs_Pa"] - 1
+                row["impulse_vs_rigid"] = row["impulse_fs_Ns_m"] / base["impulse_fs_Ns_m"] - 1
+            rows.append(row)
+        ax_p.set_title(f"dx = {dxfs:g} m at full scale, {law}", fontsize=9)
+        ax_p.set_ylabel("pocket p - p0 [kPa]")
+        ax_w.set_ylabel("panel mid-span deflection [mm]")
+        for ax in (ax_p, ax_w):
+            ax.set_xlabel("full-scale time [s]")
+            ax.grid(True, alpha=0.3)
+            ax.legend(fontsize=7)
+    out = ["<p>The impact of campaigns/wave_panel.toml on a rigid wall and on a wall whose "
+           "section y = 1.5&ndash;4.5 m (where the pocket and the crest meet it) is an elastic "
+           "panel clamped at both ends (docs/METHOD.md &sect;3.11: clamped-clamped modes, "
+           "geometrically linear, the wall ghosts carry its velocity and load its modes). "
+           "Left: the pocket's mean gauge pressure; right: the panel's mid-span deflection "
+           "(negative: pushed out of the fluid), at full scale.</p>",
+           figs.save_fig(fig, "wave_panel", "rigid and elastic wall",
+                         "Wave impact on a rigid wall and on an elastic wall panel: pocket "
+                         "pressure and panel deflection.")]
+    table = pd.DataFrame(rows)
+    rel = figs.save_csv(table, "wave_panel_summary")
+    out.append(f'<p>Summary (<a href="{_esc(rel)}">wave_panel_summary.csv</a>), at full scale: '
+               f'the first pocket peak (gauge), the wall impulse (the gauges\' gauge pressure '
+               f'over the wall height and the run), the panel\'s deflection of largest '
+               f'magnitude and its time, and each elastic run against the rigid run of the '
+               f'same resolution and scale.</p>')
+    out.append(_html_table(table, {"case": "case", "law": "law", "dx_fs_m": "dx [m]",
+                                   "E_fs_Pa": "E [Pa]", "pocket_peak_fs_Pa": "pocket peak [Pa]",
+                                   "peak_vs_rigid": "vs rigid",
+                                   "impulse_fs_Ns_m": "impulse [N s/m]",
+                                   "impulse_vs_rigid": "vs rigid",
+                                   "panel_w_max_fs_m": "panel w max [m]",
+                                   "panel_w_max_fs_s": "at [s]", "wall_s": "wall [s]"}))
+    return "\n".join(out)
