@@ -419,7 +419,10 @@ EFFECTS: tuple[Effect, ...] = (
               Key("panel.modes", Num("", lambda v: 1 <= v <= 12 and float(v).is_integer(),
                                      "must be a whole number of modes from 1 to 12"), 4),
               Key("panel.damping_ratio", Num("", lambda v: 0 <= v < 1,
-                                             "must be a damping ratio in [0, 1)"), 0.0)),
+                                             "must be a damping ratio in [0, 1)"), 0.0),
+              Key("panel.back_pressure", Num("Pa", lambda v: v >= 0,
+                                             "must be an absolute pressure >= 0 Pa (behind the "
+                                             "panel; default: the scene's p0)"), float("nan"))),
         dt_limit="dt <= 1 / omega of the panel's highest mode; dt <= rho_s t / max rho c near it",
         columns=(Column("panel_deflection", "m", "deflection of the wall panel at mid-span "
                         "along the wall's inward normal", reduce="max"),
@@ -430,8 +433,9 @@ EFFECTS: tuple[Effect, ...] = (
                         reduce="max"),
                  Column("panel_work", "J m-1", "work of the fluid on the wall panel per unit "
                         "depth", reduce="max"),
-                 Column("panel_energy", "J m-1", "kinetic + strain energy of the wall panel per "
-                        "unit depth", reduce="max")),
+                 Column("panel_energy", "J m-1", "mechanical energy of the wall panel per unit "
+                        "depth: kinetic + strain - back pressure x displaced area",
+                        reduce="max")),
         check=_check_wall_panel,
     ),
     Effect(

@@ -16,10 +16,12 @@ normalised to int_0^1 phi_k^2 dxi = 1, so that each mode is an oscillator
     m a_k'' + c_k a_k' + m omega_k^2 a_k = Q_k,   m = rho_s t L,
     omega_k = beta_k^2 sqrt(EI / (rho_s t L^4)),  c_k = 2 zeta m omega_k,
 
-with the fluid's generalised force Q_k = sum_g (F_g . n) phi_k(xi_g) over the
-wall ghosts g of the panel (F_g the force of the pairs with ghost g on the wall,
-the reaction of the momentum they give the fluid, physics/fluxes.py contact
-loop; xi_g at the ghost's source particle).
+with the generalised force Q_k = sum_g (F_g . n) phi_k(xi_g) + p_back L int
+phi_k dxi: the fluid's, over the wall ghosts g of the panel (F_g the force of
+the pairs with ghost g on the wall, the reaction of the momentum they give the
+fluid, physics/fluxes.py contact loop; xi_g at the ghost's source particle),
+and the pressure p_back behind the panel (default the scene's p0: at rest the
+panel is unloaded), so that it deflects under p - p_back.
 
 Geometrically linear (the deflection of a containment wall, millimetres to
 centimetres, is a small fraction of the particle spacing): the ghosts stay
@@ -52,8 +54,8 @@ from sphimpact.physics.walls import WALL_NORMAL, WALL_POINT
 A, ADOT, WORK = range(3)
 #: Entries of ``coef``: s0, s1 (the span along the wall's tangent axis), that
 #: axis, the modes' time-step limit, the damping ratio, the modal mass, the
-#: mass per area rho_s t.
-S0, S1, TAN_AXIS, DT_LIMIT, ZETA, MASS, AREAL_MASS = range(7)
+#: mass per area rho_s t, the back pressure.
+S0, S1, TAN_AXIS, DT_LIMIT, ZETA, MASS, AREAL_MASS, PBACK = range(8)
 #: Points along the span where the largest deflection is sought (record).
 SPAN_SAMPLES = 41
 
@@ -62,10 +64,11 @@ SPAN_SAMPLES = 41
 #: ``beta``, ``sigma``, ``oms`` (1 - sigma), ``norm`` (K,) the modes (phi_k times norm_k has unit
 #: mean square), ``omega`` (K,) their angular frequencies; the state ``y``
 #: (3, K) at the step start, ``ks`` (n_stages, 3, K), ``ystage``; ``q`` (K,)
-#: the generalised forces of the last stage, ``total`` (2,) the fluid's normal
-#: force on the panel (N per unit depth) and its power at the last stage.
+#: the fluid's generalised forces of the last stage, ``qback`` (K,) those of
+#: the back pressure, ``pint`` (K,) L int phi_k dxi; ``total`` (2,) the fluid's
+#: normal force on the panel (N per unit depth) and its power at the last stage.
 Panel = namedtuple("Panel", ["row", "coef", "beta", "sigma", "oms", "norm", "omega", "y",
-                             "ks", "ystage", "q", "total"])
+                             "ks", "ystage", "q", "qback", "pint", "total"])
 
 
 # ---------------------------------------------------------------------------
@@ -101,7 +104,7 @@ def mode_shapes(beta, xi):
 
 
 def panel_block(row, s0, s1, tan_axis, thickness, E, rho_s, n_modes, n_stages, zeta=0.0,
-                dt_factor=1.0):
+                p_back=0.0, dt_factor=1.0):
     """The :data:`Panel` of wall ``row`` over s0 < s < s1 along axis
     ``tan_axis`` (row None: the empty block). The time-step limit is
     dt_factor / omega_K of the highest mode: RK4 is stable to 2.83 / omega on
@@ -109,9 +112,9 @@ def panel_block(row, s0, s1, tan_axis, thickness, E, rho_s, n_modes, n_stages, z
     omega dt = 1 (0.51 at 2.5), so the retained modes are resolved."""
     if row is None:
         z = np.zeros(0)
-        return Panel(np.zeros(0, np.int64), np.zeros(7), z, z.copy(), z.copy(), z.copy(),
+        return Panel(np.zeros(0, np.int64), np.zeros(8), z, z.copy(), z.copy(), z.copy(),
                      z.copy(), np.zeros((3, 0)), np.zeros((0, 3, 0)), np.zeros((3, 0)), z.copy(),
-                     np.zeros(2))
+                     z.copy(), z.copy(), np.zeros(2))
     L = float(s1 - s0)
     beta = clamped_roots(n_modes)
     xg, wg = np.polynomial.legendre.leggauss(64)
@@ -121,11 +124,12 @@ def panel_block(row, s0, s1, tan_axis, thickness, E, rho_s, n_modes, n_stages, z
     EI = E * thickness ** 3 / 12.0
     mass = rho_s * thickness * L
     omega = beta ** 2 * np.sqrt(EI / (rho_s * thickness * L ** 4))
-    coef = np.array([s0, s1, tan_axis, dt_factor / omega.max(), zeta, mass, rho_s * thickness],
-                    dtype=float)
+    coef = np.array([s0, s1, tan_axis, dt_factor / omega.max(), zeta, mass, rho_s * thickness,
+                     p_back], dtype=float)
+    pint = L * norm * 0.5 * (phi * wg).sum(axis=1)
     return Panel(np.array([row], np.int64), coef, beta, sigma, one_minus_sigma(beta), norm, omega,
                  np.zeros((3, n_modes)), np.zeros((n_stages, 3, n_modes)),
-                 np.zeros((3, n_modes)), np.zeros(n_modes), np.zeros(2))
+                 np.zeros((3, n_modes)), np.zeros(n_modes), p_back * pint, pint, np.zeros(2))
 
 
 def engine_panel(scene, setup, active, n_stages):
@@ -142,8 +146,11 @@ def engine_panel(scene, setup, active, n_stages):
     if not lo <= kv("bottom") < kv("top") <= hi:
         raise InputError("panel.bottom", f"the panel's span [{kv('bottom'):g}, {kv('top'):g}] m "
                                          f"must lie on the wall, within [{lo:g}, {hi:g}] m")
+    p_back = kv("back_pressure")
+    if not np.isfinite(p_back):
+        p_back = float(setup.p0)                        # default: the scene's p0
     return panel_block(row, kv("bottom"), kv("top"), tan, kv("thickness"), kv("youngs_modulus"),
-                       kv("density"), int(kv("modes")), n_stages, kv("damping_ratio"))
+                       kv("density"), int(kv("modes")), n_stages, kv("damping_ratio"), p_back)
 
 
 # ---------------------------------------------------------------------------
@@ -229,15 +236,17 @@ def panel_loads(pn, ys, nl, x, walls, fg):
 
 @njit(cache=True)
 def panel_derivative(pn, ys, out):
-    """d/dt of the panel state ys into out (3, K) under pn.q (module docstring)."""
+    """d/dt of the panel state ys into out (3, K) under the fluid's loads pn.q
+    (summed over the ranks) and the back pressure's pn.qback (module docstring)."""
     m = pn.coef[MASS]
     zeta = pn.coef[ZETA]
     for k in range(pn.beta.shape[0]):
         om = pn.omega[k]
         out[A, k] = ys[ADOT, k]
-        out[ADOT, k] = pn.q[k] / m - 2.0 * zeta * om * ys[ADOT, k] - om * om * ys[A, k]
+        out[ADOT, k] = ((pn.q[k] + pn.qback[k]) / m - 2.0 * zeta * om * ys[ADOT, k]
+                        - om * om * ys[A, k])
         out[WORK, k] = 0.0
-    # the fluid's power (with the modal loads of this stage: sum_k Q_k a_k')
+    # the fluid's power (with its modal loads of this stage: sum_k Q_k a_k')
     pw = 0.0
     for k in range(pn.beta.shape[0]):
         pw += pn.q[k] * ys[ADOT, k]
@@ -277,7 +286,8 @@ def record_panel(pn, col, k):
     """The effect's columns into col[k:k+5] at the step's end state: the
     mid-span deflection, the deflection of largest magnitude along the span
     (signed), the fluid's normal force on the panel (last stage), the fluid's
-    work, the panel's energy (kinetic + strain)."""
+    work, the panel's mechanical energy (kinetic + strain - p_back int w ds,
+    the back pressure's potential: its rate is the fluid's power)."""
     y = pn.y
     K = pn.beta.shape[0]
     wmid = 0.0
@@ -294,7 +304,7 @@ def record_panel(pn, col, k):
     m = pn.coef[MASS]
     en = 0.0
     for j in range(K):
-        en += 0.5 * m * (y[ADOT, j] ** 2 + (pn.omega[j] * y[A, j]) ** 2)
+        en += 0.5 * m * (y[ADOT, j] ** 2 + (pn.omega[j] * y[A, j]) ** 2) - pn.qback[j] * y[A, j]
     col[k] = wmid
     col[k + 1] = wbig
     col[k + 2] = pn.total[0]

@@ -91,7 +91,8 @@ _GENERIC_SCALED = {"numerics.dx": "length", "numerics.t_end": "time",
                    # E / (rho g L) kept; unscaled under PFS, the same material)
                    "structure.thickness": "length", "structure.youngs_modulus": "pressure",
                    "panel.bottom": "length", "panel.top": "length",
-                   "panel.thickness": "length", "panel.youngs_modulus": "pressure"}
+                   "panel.thickness": "length", "panel.youngs_modulus": "pressure",
+                   "panel.back_pressure": "pressure"}
 
 
 def _quantity_of(scene: Scene, path: tuple) -> str | None:

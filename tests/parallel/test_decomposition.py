@@ -238,6 +238,25 @@ def test_elastic_structure_run_on_ranks_equals_serial(mpiexec, clean_env, tmp_pa
             assert _rel(ds[name], ref.snapshots[name]) < 1e-10, name
 
 
+def test_wall_panel_run_on_ranks_equals_serial(mpiexec, clean_env, tmp_path):
+    """A floor panel under a tank of water (wall_panel): each rank sums its
+    owned pairs' modal loads, the driver all-reduces them at every stage, so
+    the run equals the serial one."""
+    sets = ["numerics.dx=0.025", "numerics.t_end=0.2", "output.snapshot_every=0.1",
+            "panel.wall=floor", "panel.bottom=0.25", "panel.top=0.75", "panel.thickness=0.01",
+            "panel.youngs_modulus=9.6e9", "panel.density=700", "panel.modes=1"]
+    ref = simulate(load_scene("tank_at_rest_2d", sets))
+    args = ["tank_at_rest_2d"] + [a for s in sets for a in ("--set", s)]
+    with _run_on_ranks(mpiexec, clean_env, 2, args, tmp_path) as ds:
+        assert "wall_panel" in ds.attrs["effects"]
+        assert int(ds.attrs["n_steps"]) == ref.n_steps
+        w = ref.columns["panel_deflection"][1]
+        assert np.max(np.abs(w)) > 1e-4                     # the panel moved
+        assert _rel(ds["panel_deflection"], w) < 1e-10
+        for name in ("x", "u", "p"):
+            assert _rel(ds[name], ref.snapshots[name]) < 1e-10, name
+
+
 def test_wave_impact_on_two_ranks_equals_serial(mpiexec, clean_env, tmp_path):
     """The pocket check gathers the particles from every rank and each rank
     relabels its rows by particle id: the same closure, pocket and run."""

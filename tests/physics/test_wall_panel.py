@@ -192,3 +192,22 @@ def test_panel_keys_scale_with_the_flow_under_cfs():
     w_ms = P.panel_block(0, ms["bottom"], ms["top"], 1, ms["thickness"], ms["youngs_modulus"],
                          ms["density"], 2, 4).omega
     assert w_ms / w_fs == pytest.approx([np.sqrt(40)] * 2, rel=1e-12)
+
+
+def test_back_pressure_balances_a_uniform_fluid_pressure():
+    """A panel behind which the pressure is p_back, under a fluid at the same
+    uniform pressure (the fluid's load -p_back L int phi_k): no acceleration
+    (1e-12 of the load's), so a wall at the ambient pressure starts at rest;
+    the recorded energy includes the back pressure's potential -p_back int w."""
+    p0 = 1.0e5
+    pn = P.panel_block(0, 0.0, L, 1, T, E, RHO, 4, 4, p_back=p0)
+    pn.q[:] = -p0 * pn.pint
+    out = np.zeros((3, 4))
+    P.panel_derivative(pn, pn.y, out)
+    assert np.abs(out[P.ADOT]).max() < 1e-12 * p0 * L / pn.coef[P.MASS]
+    assert pn.pint[1] == pytest.approx(0.0, abs=1e-12 * L)      # antisymmetric mode
+    pn.y[P.A, 0] = 1e-3
+    col = np.zeros(5)
+    P.record_panel(pn, col, 0)
+    strain = 0.5 * pn.coef[P.MASS] * (pn.omega[0] * 1e-3) ** 2
+    assert col[4] == pytest.approx(strain - p0 * pn.pint[0] * 1e-3, rel=1e-12)
