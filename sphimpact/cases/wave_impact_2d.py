@@ -245,13 +245,18 @@ class WaveImpact2D(Case):
             out["wall_impulse"] = wall_impulse(t, z, wp, p0)
         if "panel_deflection_max" in ds:
             # [wall_panel] the deflection of largest magnitude and the impulse of
-            # the fluid's normal force on the panel (N s/m, along the inward normal)
+            # the net normal load on the panel, fluid minus back pressure (N s/m,
+            # positive outward: the gauge load that bends it)
             w = np.asarray(ds["panel_deflection_max"].values, dtype=float)
             k = int(np.nanargmax(np.abs(w)))
             out["panel_w_max"] = float(w[k])
             out["panel_w_max_time"] = float(t[k])
-            out["panel_impulse"] = float(np.trapezoid(
-                np.nan_to_num(np.asarray(ds["panel_force"].values, dtype=float)), t))
+            pn = scene.data["panel"]
+            p_back = float(pn.get("back_pressure", ds.attrs.get("p0", 0.0)))
+            net = -np.nan_to_num(np.asarray(ds["panel_force"].values, dtype=float)) - p_back * (
+                pn["top"] - pn["bottom"])
+            net[0] = 0.0                       # (the initial record has no force yet)
+            out["panel_impulse"] = float(np.trapezoid(net, t))
         if "p" in ds and "phase" in ds:
             # tension: the lowest liquid pressure in the snapshots (absolute; a
             # liquid without a cavitation model can go below 0, docs/METHOD.md §8.6)

@@ -128,7 +128,10 @@ DONE, NEED_DT, NEED_HALO, NEED_STATE, NEED_RECORD, NEED_FORCE = range(6)
 #: The compiled switches: one per registered effect with a switch (0/1), then the scheme's
 #: specialisation: the same-phase loop variant (physics/fluxes.same_phase_variant)
 #: and the Riemann solver of the contact loops.
-Switches = namedtuple("Switches", list(SWITCH_NAMES) + ["same_variant", "riemann"])
+#: Every field defaults to 0 (effect off; first-order acoustic loop), so a
+#: switch set built by hand (tests) names only what it switches on.
+Switches = namedtuple("Switches", list(SWITCH_NAMES) + ["same_variant", "riemann"],
+                      defaults=[0] * (len(SWITCH_NAMES) + 2))
 
 #: The scalar and small-array inputs of a stepper call. ``keys``: the effect
 #: keys' values (physics/effects.py KEY_PATHS order: ``keys[key_index(path)]``);

@@ -69,6 +69,8 @@ def section_panel(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
                    "impulse_fs_Ns_m": fs["impulse_fs_Ns_m"],
                    "panel_w_max_fs_m": s.get("panel_w_max", math.nan) * r.ratio,
                    "panel_w_max_fs_s": s.get("panel_w_max_time", math.nan) * math.sqrt(r.ratio),
+                   # (pressure x length x time)
+                   "panel_impulse_fs_Ns_m": s.get("panel_impulse", math.nan) * r.ratio ** 2.5,
                    "wall_s": float(r.row.get("wall_time_s", np.nan))}
             if base is None and not r.scene.data.get("panel"):
                 base = row
@@ -97,7 +99,8 @@ def section_panel(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
     out.append(f'<p>Summary (<a href="{_esc(rel)}">wave_panel_summary.csv</a>), at full scale: '
                f'the first pocket peak (gauge), the wall impulse (the gauges\' gauge pressure '
                f'over the wall height and the run), the panel\'s deflection of largest '
-               f'magnitude and its time, and each elastic run against the rigid run of the '
+               f'magnitude and its time, the impulse of the net load on the panel (fluid '
+               f'minus back pressure), and each elastic run against the rigid run of the '
                f'same resolution and scale.</p>')
     out.append(_html_table(table, {"case": "case", "law": "law", "dx_fs_m": "dx [m]",
                                    "E_fs_Pa": "E [Pa]", "pocket_peak_fs_Pa": "pocket peak [Pa]",
@@ -105,5 +108,7 @@ def section_panel(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
                                    "impulse_fs_Ns_m": "impulse [N s/m]",
                                    "impulse_vs_rigid": "vs rigid",
                                    "panel_w_max_fs_m": "panel w max [m]",
-                                   "panel_w_max_fs_s": "at [s]", "wall_s": "wall [s]"}))
+                                   "panel_w_max_fs_s": "at [s]",
+                                   "panel_impulse_fs_Ns_m": "panel load impulse [N s/m]",
+                                   "wall_s": "wall [s]"}))
     return "\n".join(out)

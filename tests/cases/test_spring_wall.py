@@ -12,7 +12,6 @@ import pytest
 from sphimpact import theory
 from sphimpact.config.scene import load_scene
 from sphimpact.engine.driver import simulate
-from sphimpact.errors import InputError
 from sphimpact.physics.spring_wall import wall_energy
 
 WALL = ["wall.name=bottom", "wall.mass=100", "wall.stiffness=1e6"]

@@ -59,7 +59,7 @@ def test_boundary_particles_fill_the_section_and_move_with_the_nodes():
     assert st.bomega.sum() == pytest.approx(T * (L + 3 * (L / round(L / DX))), rel=1e-12)
     y = random_state(b)
     S.place_particles(st, y)
-    x0, u0 = st.xb.copy(), st.ub.copy()
+    u0 = st.ub.copy()
     eps = 1e-6
     yp, ym = y.copy(), y.copy()
     yp[S.Q] += eps * y[S.V]
