@@ -58,8 +58,8 @@ resume where it stopped (``ctl.at``, ``ctl.stage``):
     NEED_RECORD  the local probes and diagnostics are in ws.col (partial
                  sums, ws.pden) and ws.fillmin: the driver reduces them into
                  the step's column of buf and the health status into ctl
-    NEED_FORCE   [spring_wall, structure] a stage's pair loops are done: the
-                 driver sums the ranks' forces on the spring-mounted wall
+    NEED_FORCE   [spring_wall, structure, wall_panel] a stage's pair loops are
+                 done: the driver sums the ranks' forces on the spring-mounted wall
                  (par.spring.force), on the structure's boundary particles
                  (par.structure.fb, .total) and the wall panel's modal loads
                  (par.panel.q, .total), the stepper then takes their stage
@@ -238,7 +238,8 @@ def stepper(sw: Switches):
                 s = 0
                 at = AT_STAGE
             if at == AT_FORCE:
-                # [spring_wall, structure] resumed with the all-rank forces of stage s
+                # [spring_wall, structure, wall_panel] resumed with the all-rank
+                # forces of stage s
                 if SPRING:
                     ysf = par.spring.y if s == 0 else par.spring.ystage
                     spring_derivative(par.spring, par.walls, ysf, par.spring.ks[s])
