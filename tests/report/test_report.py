@@ -380,7 +380,9 @@ WAVE = {
     "scaling": {"ratio": 40, "laws": ["cfs"], "cases": ["air"], "names": {"cfs": "CFS_{name}"}},
 }
 WAVE_SECTIONS = [title for title, _ in get_case("wave_impact_2d").report_sections
-                 if title != "Resolution"]      # (one dx here)
+                 if title not in ("Resolution",     # (one dx here)
+                                  # (no elastic wall panel here: reports/wave_panel has it)
+                                  "Rigid wall against an elastic wall panel (hydro-elasticity)")]
 
 
 @pytest.fixture(scope="module")
