@@ -23,7 +23,8 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
-from sphimpact.config.specs import Bool, Choice, Num, NumList, Spec, WallRef, err, rest_pressures
+from sphimpact.config.specs import (Bool, Choice, Num, NumList, Spec, WallRef, err, positive,
+                                    rest_pressures)
 
 __all__ = ["Effect", "Key", "WorkArray", "Column", "EFFECTS", "EFFECT_NAMES", "SWITCH_NAMES",
            "KEY_PATHS",
@@ -97,6 +98,14 @@ _LAW_REQUIRED = {"constant": ("velocity",), "ramp": ("velocity", "ramp_time"),
                  "sinusoid": ("amplitude", "period"), "table": ("times", "displacements")}
 
 
+def _check_wall_ref(case, data: dict, field: str, name) -> None:
+    """``name`` (the value of ``field``) is one of the kind's walls."""
+    names = case.wall_names(data)
+    if name not in names:
+        raise err(field, f"unknown wall {name!r} for kind {case.kind!r}; its walls: "
+                         f"{', '.join(names) or 'none'}")
+
+
 def _check_wall_motion(case, data: dict) -> None:
     """The moving wall exists, the law has its keys and no other's, a table's
     times increase (physics/wall_motion.py)."""
@@ -113,9 +122,7 @@ def _check_wall_motion(case, data: dict) -> None:
     if "wall" not in wm:
         raise err("wall_motion.wall", f"missing: name the moving wall, one of {', '.join(names)}"
                   if names else "missing, and this scene has no walls")
-    if wm["wall"] not in names:
-        raise err("wall_motion.wall", f"unknown wall {wm['wall']!r} for kind {case.kind!r}; "
-                                      f"its walls: {', '.join(names) or 'none'}")
+    _check_wall_ref(case, data, "wall_motion.wall", wm["wall"])
     for k in given:
         if k not in _LAW_KEYS[law]:
             raise err(f"wall_motion.{k}", f"is not used by law {law!r} (it reads "
@@ -154,9 +161,7 @@ def _check_spring_wall(case, data: dict) -> None:
                     else "a spring-mounted wall needs wall.name, wall.mass and wall.stiffness")
             raise err(f"wall.{k}", f"missing: {hint}" if names else
                       "this scene has no walls to mount on a spring; remove the [wall] table")
-    if sw["name"] not in names:
-        raise err("wall.name", f"unknown wall {sw['name']!r} for kind {case.kind!r}; "
-                               f"its walls: {', '.join(names) or 'none'}")
+    _check_wall_ref(case, data, "wall.name", sw["name"])
     if data.get("wall_motion", {}).get("law", "none") != "none":
         raise err("wall.name", "a scene has either a prescribed moving wall (wall_motion) or a "
                                "spring-mounted wall ([wall]), not both: remove one")
@@ -192,9 +197,7 @@ def _check_wall_panel(case, data: dict) -> None:
     if "wall" not in pn:
         raise err("panel.wall", f"missing: name the wall holding the panel, one of "
                                 f"{', '.join(names)}")
-    if pn["wall"] not in names:
-        raise err("panel.wall", f"unknown wall {pn['wall']!r} for kind {case.kind!r}; its "
-                                f"walls: {', '.join(names) or 'none'}")
+    _check_wall_ref(case, data, "panel.wall", pn["wall"])
     lo, hi = pn.get("bottom", 0.0), pn.get("top", 1.0)
     if not hi > lo:
         raise err("panel.top", f"must be above panel.bottom = {lo!r} m (the span along the "
@@ -374,13 +377,10 @@ EFFECTS: tuple[Effect, ...] = (
         "particles on its section: its state integrated in the RK stages, the fluid's "
         "pressure back onto it (physics/structure.py)",
         implied=lambda scene: bool(scene.data.get("structure")),
-        keys=(Key("structure.youngs_modulus", Num("Pa", lambda v: v > 0,
-                                                  "must be a positive Young's modulus in Pa"),
+        keys=(Key("structure.youngs_modulus", positive("Young's modulus", "Pa"),
                   1.0e6),
-              Key("structure.density", Num("kg/m^3", lambda v: v > 0,
-                                           "must be a positive density in kg/m^3"), 2500.0),
-              Key("structure.thickness", Num("m", lambda v: v > 0,
-                                             "must be a positive thickness in m"), 0.012),
+              Key("structure.density", positive("density", "kg/m^3"), 2500.0),
+              Key("structure.thickness", positive("thickness", "m"), 0.012),
               Key("structure.elements", Num("", lambda v: v >= 1 and float(v).is_integer(),
                                             "must be a whole number of beam elements >= 1"), 8),
               Key("structure.self_weight", Bool(), False)),
@@ -410,12 +410,9 @@ EFFECTS: tuple[Effect, ...] = (
         keys=(Key("panel.wall", WallRef(), ""),
               Key("panel.bottom", Num("m"), 0.0),
               Key("panel.top", Num("m"), 1.0),
-              Key("panel.thickness", Num("m", lambda v: v > 0,
-                                         "must be a positive thickness in m"), 0.1),
-              Key("panel.youngs_modulus", Num("Pa", lambda v: v > 0,
-                                              "must be a positive Young's modulus in Pa"), 1.0e10),
-              Key("panel.density", Num("kg/m^3", lambda v: v > 0,
-                                       "must be a positive density in kg/m^3"), 700.0),
+              Key("panel.thickness", positive("thickness", "m"), 0.1),
+              Key("panel.youngs_modulus", positive("Young's modulus", "Pa"), 1.0e10),
+              Key("panel.density", positive("density", "kg/m^3"), 700.0),
               Key("panel.modes", Num("", lambda v: 1 <= v <= 12 and float(v).is_integer(),
                                      "must be a whole number of modes from 1 to 12"), 4),
               Key("panel.damping_ratio", Num("", lambda v: 0 <= v < 1,
