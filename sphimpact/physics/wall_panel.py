@@ -185,17 +185,23 @@ def panel_rate(pn, ys, xi):
 
 
 @njit(cache=True)
+def _ghost_xi(pn, nl, x, g):
+    """xi of ghost g if it is one of the panel's (active, mirrored in the
+    panel's wall only, its source inside the span), else -1."""
+    if nl.g_active[g] == 0 or nl.g_walls[g, 0] != pn.row[0] or nl.g_walls[g, 1] >= 0:
+        return -1.0
+    return _xi(pn, x[int(pn.coef[TAN_AXIS]), nl.g_src[g]])
+
+
+@njit(cache=True)
 def panel_ghosts(pn, ys, nl, x, walls):
     """The panel's ghosts (active, mirrored in the panel's wall only, their
     source inside the span) carry the panel's velocity: g_u and g_v0 += 2 w' n
     (module docstring). Call after each update_ghosts."""
     row = pn.row[0]
-    tan = int(pn.coef[TAN_AXIS])
     d = x.shape[0]
     for g in range(nl.g_src.shape[0]):
-        if nl.g_active[g] == 0 or nl.g_walls[g, 0] != row or nl.g_walls[g, 1] >= 0:
-            continue
-        xi = _xi(pn, x[tan, nl.g_src[g]])
+        xi = _ghost_xi(pn, nl, x, g)
         if xi < 0.0:
             continue
         wdot = 2.0 * panel_rate(pn, ys, xi)
@@ -210,15 +216,12 @@ def panel_loads(pn, ys, nl, x, walls, fg):
     """The generalised forces pn.q of the per-ghost wall forces fg (d, n_ghost)
     of the panel's ghosts, and pn.total (the normal force, its power)."""
     row = pn.row[0]
-    tan = int(pn.coef[TAN_AXIS])
     d = x.shape[0]
     pn.q[:] = 0.0
     fn_sum = 0.0
     power = 0.0
     for g in range(nl.g_src.shape[0]):
-        if nl.g_active[g] == 0 or nl.g_walls[g, 0] != row or nl.g_walls[g, 1] >= 0:
-            continue
-        xi = _xi(pn, x[tan, nl.g_src[g]])
+        xi = _ghost_xi(pn, nl, x, g)
         if xi < 0.0:
             continue
         fn = 0.0
