@@ -322,6 +322,10 @@ def sweep(campaign: Campaign, out, force: bool = False, progress: bool = True,
         except Exception as exc:  # a rank that fails takes the sweep down, cleanly
             print(f"sphimpact sweep: rank {rank} failed: {exc}; aborting "
                   "(rerun the same command to resume)", file=sys.stderr, flush=True)
+            # MPI_Abort kills every rank at once, and the process manager drops
+            # output it has not forwarded yet (mpich's hydra lost this line in
+            # ~15 % of cold-start aborts): give it a moment to pass it on
+            time.sleep(1.0)
             comm.Abort(1)
     index = None
     if rank == 0:
