@@ -122,7 +122,7 @@ def compute_run(out: Path, run: Run, comm=None, progress=None) -> str:
     except SimulationFailure as exc:
         if exc.result is not None:
             write_run(exc.result, path)
-            print(f"sphimpact sweep: {run.name}: {exc}", file=sys.stderr)
+            _say(f"sphimpact sweep: {run.name}: {exc}")
         return "failed"
     if result is not None:
         write_run(result, path)
@@ -288,8 +288,7 @@ def sweep(campaign: Campaign, out, force: bool = False, progress: bool = True,
         if comm is not None and (group is None or group.Get_rank() == 0):
             who = f"rank {rank}" if group is None else \
                 f"ranks {rank}-{rank + group.Get_size() - 1}"
-            print(f"{who}: {run.name} {status} ({time.perf_counter() - t0:.1f} s)",
-                  file=sys.stderr, flush=True)
+            _say(f"{who}: {run.name} {status} ({time.perf_counter() - t0:.1f} s)")
         return status
 
     def take(run):
@@ -320,8 +319,8 @@ def sweep(campaign: Campaign, out, force: bool = False, progress: bool = True,
         try:
             _dynamic_schedule(comm, out, order, work, take, group)
         except Exception as exc:  # a rank that fails takes the sweep down, cleanly
-            print(f"sphimpact sweep: rank {rank} failed: {exc}; aborting "
-                  "(rerun the same command to resume)", file=sys.stderr, flush=True)
+            _say(f"sphimpact sweep: rank {rank} failed: {exc}; aborting "
+                 "(rerun the same command to resume)")
             # MPI_Abort kills every rank at once, and the process manager drops
             # output it has not forwarded yet (mpich's hydra lost this line in
             # ~15 % of cold-start aborts): give it a moment to pass it on
@@ -334,6 +333,14 @@ def sweep(campaign: Campaign, out, force: bool = False, progress: bool = True,
     if comm is not None:
         index = comm.bcast(index, root=0)
     return index
+
+
+def _say(line: str) -> None:
+    """One line on stderr in one write: print() writes the text and its newline
+    separately (stderr is write-through when piped), and under mpiexec another
+    rank's line can land between the two."""
+    sys.stderr.write(line + "\n")
+    sys.stderr.flush()
 
 
 def build_index(campaign: Campaign, out) -> pd.DataFrame:

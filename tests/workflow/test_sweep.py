@@ -344,7 +344,7 @@ def test_mpi_sweep_equals_serial(tiny, serial, mpiexec, tmp_path):
     assert proc.returncode == 0, proc.stderr
     assert "Traceback" not in proc.stderr
     # each run computed once, by one rank
-    done = re.findall(r"^rank (\d+): (\S+) (\w+) \(", proc.stderr, flags=re.M)
+    done = re.findall(r"rank (\d+): (\S+) (\w+) \(", proc.stderr)   # (not anchored: robust to interleaving)
     assert sorted(c for _, c, _ in done) == sorted(TINY_CASES), proc.stderr
     assert all(status == "complete" for _, _, status in done)
     assert {int(r) for r, _, _ in done} <= {0, 1}
