@@ -69,7 +69,7 @@ def integrators() -> dict:
 
 
 #: Keys of a ``[phases.<name>]`` table, in canonical order, and which are required.
-_PHASE_KEYS = ("eos", "rho0", "c0", "gamma", "p_ref", "p_cavitation")
+_PHASE_KEYS = ("eos", "rho0", "c0", "gamma", "p_ref", "p_cavitation", "dissipation_limiter")
 _PHASE_REQUIRED = ("rho0", "c0", "gamma")
 
 _PHASE_NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
@@ -108,6 +108,10 @@ _PHASE_SPECS: dict[str, Spec] = {
     "p_cavitation": Num("Pa", lambda v: v >= 0,
                         "must be an absolute pressure >= 0 Pa (e.g. 2339 Pa, water's vapour "
                         "pressure at 20 C)"),
+    # the low_dissipation effect (physics/riemann.acoustic_star_lim, docs/METHOD.md §2.3)
+    "dissipation_limiter": Num("", lambda v: v > 0,
+                               "must be > 0: eta in beta = min(eta max(u_L - u_R, 0), c) "
+                               "(Zhang, Hu & Adams 2017 use 3)"),
 }
 
 _PHASE_MISSING_HINT = {
@@ -637,6 +641,10 @@ def _validate_phases(kind: str, phases: Any) -> dict:
             raise err(f"{field}.p_cavitation", f'only for a liquid (eos = "tait"; this phase is '
                                                f'"{res["eos"]}", whose pressure stays > 0): '
                                                'remove it')
+        if "dissipation_limiter" in res and res["eos"] != "tait":
+            raise err(f"{field}.dissipation_limiter",
+                      f'only for a liquid (eos = "tait"; this phase is "{res["eos"]}": a gas '
+                      'needs the upwind dissipation to capture its shocks): remove it')
         if "p_ref" in res and res["eos"] != "tait":
             raise err(f"{field}.p_ref", f'only allowed for eos = "tait" (this phase is '
                                         f'"{res["eos"]}"); remove p_ref or set eos = "tait"')

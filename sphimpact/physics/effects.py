@@ -233,6 +233,21 @@ def _check_cavitation(case, data: dict) -> None:
                       "pressure at 20 C)")
 
 
+def _low_dissipation(scene) -> bool:
+    """A phase in use gives phases.<name>.dissipation_limiter."""
+    return any("dissipation_limiter" in scene.data["phases"][name] for name in scene.phases)
+
+
+def _check_low_dissipation(case, data: dict) -> None:
+    """The limiter is one of the acoustic (linearised) solver."""
+    riemann = data.get("numerics", {}).get("riemann", "acoustic")
+    for n in case.phases(data):
+        if "dissipation_limiter" in data["phases"][n] and riemann != "acoustic":
+            raise err(f"phases.{n}.dissipation_limiter",
+                      f'limits the acoustic Riemann solver\'s dissipation (numerics.riemann is '
+                      f'"{riemann}"): set numerics.riemann = "acoustic" or remove it')
+
+
 def _threads(nt: int) -> int:
     """Per-thread copies exist only with more than one thread (engine/threads.py)."""
     return nt if nt > 1 else 0
@@ -442,6 +457,14 @@ EFFECTS: tuple[Effect, ...] = (
         implied=_cavitating,
         check=_check_cavitation,
         switch=False,   # the phase table's PMIN column: -inf unless active
+    ),
+    Effect(
+        "low_dissipation",
+        "a liquid's acoustic Riemann solver (same-phase and wall pairs) with the dissipation "
+        "limiter phases.<name>.dissipation_limiter (Zhang, Hu & Adams 2017; physics/riemann.py)",
+        implied=_low_dissipation,
+        check=_check_low_dissipation,
+        switch=False,   # the phase table's DLIM column: 0 unless active
     ),
 )
 

@@ -12,6 +12,10 @@ Cavitation (the ``cavitation`` effect, docs/METHOD.md §3.6): a phase with a
 cavitation pressure p_cav has p(rho) = max(p_Tait(rho), p_cav), the one-fluid
 pressure cut-off model (e.g. Liu, Khoo & Xie 2004); column PMIN holds p_cav,
 -inf for a phase without it (max(p, -inf) = p: the floor is then inert).
+
+Low dissipation (the ``low_dissipation`` effect, docs/METHOD.md §2.3): column
+DLIM holds a liquid's dissipation limiter eta of the acoustic Riemann solver
+(Zhang, Hu & Adams 2017), 0 for a phase without it (the full upwind dissipation).
 """
 from __future__ import annotations
 
@@ -19,8 +23,8 @@ import numpy as np
 from numba import njit
 
 # Columns of the phase table.
-RHO0, C0, GAMMA, PREF, KCOEF, PMIN = 0, 1, 2, 3, 4, 5
-N_EOS_COLUMNS = 6
+RHO0, C0, GAMMA, PREF, KCOEF, PMIN, DLIM = 0, 1, 2, 3, 4, 5, 6
+N_EOS_COLUMNS = 7
 
 
 @njit(cache=True)
@@ -115,10 +119,10 @@ def cavitating_internal_energy(rho, rho0, c0, gamma, pref, pcav):
 def phase_table(phases: list[dict]) -> np.ndarray:
     """Build the (n_phase, N_EOS_COLUMNS) table from resolved phase dicts
     (keys rho0, c0, gamma and p_ref; p_ref = K for a perfect gas; optional
-    p_cavitation, else -inf)."""
+    p_cavitation, else -inf; optional dissipation_limiter, else 0)."""
     table = np.zeros((len(phases), N_EOS_COLUMNS))
     for k, ph in enumerate(phases):
         kcoef = ph["rho0"] * ph["c0"] ** 2 / ph["gamma"]
         table[k] = (ph["rho0"], ph["c0"], ph["gamma"], ph["p_ref"], kcoef,
-                    ph.get("p_cavitation", -np.inf))
+                    ph.get("p_cavitation", -np.inf), ph.get("dissipation_limiter", 0.0))
     return table

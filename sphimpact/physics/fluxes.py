@@ -17,6 +17,10 @@ For a pair (i, j) with e = e_ij, A = A_ij, w = omega_i omega_j:
                physics/walls.py; e_ij = -n).
   cavitation   p_E and p* are floored at the phase's cavitation pressure
                (eos.PMIN, -inf without one): a pair never pulls below it.
+  low          the acoustic solver of a same-phase pair and of a wall pair
+  dissipation  takes the dissipation limiter of the (fluid) particle's phase
+               (eos.DLIM, 0 without one: riemann.acoustic_star_lim; Zhang, Hu &
+               Adams 2017); interface pairs keep the full upwind term.
 
 Pair terms of fluid pairs are antisymmetric, so mass and momentum are
 conserved to round-off. The loops below are *how* the pairs run (serial
@@ -32,9 +36,9 @@ from numba import njit
 
 from sphimpact.jit import variant
 
-from sphimpact.physics.eos import RHO0, C0, GAMMA, PMIN, PREF, eos_density_sound
+from sphimpact.physics.eos import RHO0, C0, GAMMA, PMIN, PREF, DLIM, eos_density_sound
 from sphimpact.physics.muscl import MINMOD, minmod, van_leer
-from sphimpact.physics.riemann import acoustic_sample, acoustic_star, exact_sample, exact_star
+from sphimpact.physics.riemann import acoustic_sample_lim, acoustic_star_lim, exact_sample, exact_star
 
 ACOUSTIC, EXACT = 0, 1
 RIEMANN_SOLVERS = {"acoustic": ACOUSTIC, "exact": EXACT}
@@ -156,8 +160,9 @@ def same_phase_loop(muscl: bool, limiter: int, riemann: int, hydrostatic: bool):
                     urn += bur[q, a] * ee[a, k]
                     s += vm[a] * ee[a, k]
                 if riemann == ACOUSTIC:
-                    rE, unE, pE, side = acoustic_sample(s, brl[q], uln, pl, bcl[q],
-                                                        brr[q], urn, pr, bcr[q])
+                    # [low_dissipation] the phase's limiter (0: none; METHOD §2.3)
+                    rE, unE, pE, side = acoustic_sample_lim(s, brl[q], uln, pl, bcl[q], brr[q],
+                                                            urn, pr, bcr[q], eos[phasee[i], DLIM])
                 else:
                     ph = phasee[i]
                     rE, unE, pE, side = exact_sample(
@@ -232,7 +237,10 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool, force: bool = Fals
                 pl += 0.5 * rr[k] * rhoe[i] * ge
                 pr -= 0.5 * rr[k] * rhor[j] * ge
             if riemann == ACOUSTIC:
-                ps, us, _, _ = acoustic_star(rhoe[i], uln, pl, ce[i], rhor[j], urn, pr, cr[j])
+                # [low_dissipation] a wall pair takes the fluid phase's limiter (METHOD §2.3)
+                eta = eos[phasee[i], DLIM] if wall else 0.0
+                ps, us, _, _ = acoustic_star_lim(rhoe[i], uln, pl, ce[i], rhor[j], urn, pr, cr[j],
+                                                 eta)
             else:
                 phl = phasee[i]
                 phr = phaser[j]

@@ -21,6 +21,13 @@ Two solvers (docs/METHOD.md §2.3):
 
 * ``acoustic_star`` / ``acoustic_sample``: linearised (acoustic) solver with
   impedance Z = rho c on each side; the cheap default of the engine.
+  ``acoustic_star_lim`` / ``acoustic_sample_lim``: the same with the
+  dissipation limiter of Zhang, Hu & Adams 2017 (J. Comput. Phys. 335): the
+  upwind pressure term Z_L Z_R (u_L - u_R)/(Z_L + Z_R) is scaled by
+  beta/c_m, beta = min(eta max(u_L - u_R, 0), c_m), c_m = (c_L + c_R)/2:
+  none where the pair separates, and in compression the full term only for
+  |u_L - u_R| >= c_m/eta (shocks); eta <= 0 is the plain acoustic solver,
+  bit for bit.
 * ``exact_star`` / ``exact_sample``: exact solution of the isentropic
   (barotropic) Riemann problem, Toro, "Riemann Solvers and Numerical Methods
   for Fluid Dynamics", 3rd ed., ch. 4, adapted to the barotropic EOS: there is
@@ -71,6 +78,8 @@ __all__ = [
     "eos_sound_speed",
     "acoustic_star",
     "acoustic_sample",
+    "acoustic_star_lim",
+    "acoustic_sample_lim",
     "exact_star",
     "exact_sample",
     "riemann_profile",
@@ -91,21 +100,34 @@ from sphimpact.physics.eos import eos_density, eos_pressure, eos_sound_speed  # 
 
 @njit(cache=True)
 def acoustic_star(rhoL, uL, pL, cL, rhoR, uR, pR, cR):
-    """Linearised (acoustic) Riemann solver, Z = rho c per side.
+    """Linearised (acoustic) Riemann solver, Z = rho c per side: see
+    acoustic_star_lim (this is it without the limiter)."""
+    return acoustic_star_lim(rhoL, uL, pL, cL, rhoR, uR, pR, cR, 0.0)
+
+
+@njit(cache=True)
+def acoustic_star_lim(rhoL, uL, pL, cL, rhoR, uR, pR, cR, eta):
+    """Linearised (acoustic) Riemann solver, Z = rho c per side, with the
+    dissipation limiter eta (<= 0: none; Zhang, Hu & Adams 2017).
 
     Returns (pstar, ustar, rhostarL, rhostarR):
         u*     = (ZL uL + ZR uR + pL - pR)/(ZL + ZR)
-        p*     = (ZR pL + ZL pR + ZL ZR (uL - uR))/(ZL + ZR)
+        p*     = (ZR pL + ZL pR + ZL ZR (uL - uR) f)/(ZL + ZR)
         rho*_K = rho_K + (p* - p_K)/c_K^2
-    i.e. the intersection of the linear characteristic relations
-    p* - pL = -ZL (u* - uL) and p* - pR = ZR (u* - uR). The densities are
+    with f = 1 (eta <= 0): the intersection of the linear characteristic
+    relations p* - pL = -ZL (u* - uL) and p* - pR = ZR (u* - uR); with the
+    limiter f = min(eta max(uL - uR, 0), c_m)/c_m in [0, 1]. The densities are
     not clipped (a strong rarefaction can make them negative).
     """
     zL = rhoL * cL
     zR = rhoR * cR
     zs = zL + zR
+    du = uL - uR
+    if eta > 0.0:
+        cm = 0.5 * (cL + cR)
+        du *= min(eta * max(du, 0.0), cm) / cm
     ustar = (zL * uL + zR * uR + pL - pR) / zs
-    pstar = (zR * pL + zL * pR + zL * zR * (uL - uR)) / zs
+    pstar = (zR * pL + zL * pR + zL * zR * du) / zs
     rhostarL = rhoL + (pstar - pL) / (cL * cL)
     rhostarR = rhoR + (pstar - pR) / (cR * cR)
     return pstar, ustar, rhostarL, rhostarR
@@ -113,13 +135,20 @@ def acoustic_star(rhoL, uL, pL, cL, rhoR, uR, pR, cR):
 
 @njit(cache=True)
 def acoustic_sample(s, rhoL, uL, pL, cL, rhoR, uR, pR, cR):
-    """State (rho, u, p, side) of the acoustic solution on the ray x/t = s.
+    """acoustic_sample_lim without the limiter."""
+    return acoustic_sample_lim(s, rhoL, uL, pL, cL, rhoR, uR, pR, cR, 0.0)
+
+
+@njit(cache=True)
+def acoustic_sample_lim(s, rhoL, uL, pL, cL, rhoR, uR, pR, cR, eta):
+    """State (rho, u, p, side) of the acoustic solution (limiter eta,
+    acoustic_star_lim) on the ray x/t = s.
 
     Waves: left at uL - cL, contact at u*, right at uR + cR.
     side = -1.0 if s <= u* (left of the contact) else +1.0; the engine uses it
     to upwind the tangential velocity.
     """
-    pstar, ustar, rstarL, rstarR = acoustic_star(rhoL, uL, pL, cL, rhoR, uR, pR, cR)
+    pstar, ustar, rstarL, rstarR = acoustic_star_lim(rhoL, uL, pL, cL, rhoR, uR, pR, cR, eta)
     side = -1.0 if s <= ustar else 1.0
     if s <= uL - cL:
         return rhoL, uL, pL, side
