@@ -168,3 +168,35 @@ def test_cavitation_floor_through_the_first_expansion(tmp_path):
     assert np.nanmax(ds["void_particles"].values) == 0
     s = sc.case.summary(ds, sc)
     assert abs(s["R_max_error"]) < 0.08 and abs(s["p_pocket_min_error"]) < 0.2
+
+
+def test_low_dissipation_liquid_damps_the_cycle_less(cycle, tmp_path):
+    """The same cycle (2 p0, dx = 0.25 m, 0.6 s) with the liquid's dissipation
+    limiter (eta = 3, Zhang, Hu & Adams 2017; docs/METHOD.md §2.3): the
+    upwind term that damps the slow pocket mode is gone where the liquid
+    separates and quadratic where it compresses. Observed: R_max -1.26 %
+    (plain solver -3.9 %), pocket pressure there +3.6 % (+11.7 %), period
+    -0.1 %; over three cycles (1.7 s) -1.3/-2.1/-4.5 % against
+    -3.9/-8.3/-11.4 %. Asserted: the amplitude errors at most half the plain
+    run's (the fixture `cycle`), within 2 % and 6 % (the observed with a
+    margin of ~1.6x), the period within 1 %; and what the remedy must not
+    cost: energy never created in a step (1e-12 E0, as
+    test_total_energy_never_grows), mass to round-off, no void-flagged
+    particle, filling ratio > 0.9."""
+    sc0, ds0 = cycle
+    plain = sc0.case.summary(ds0, sc0)
+    sc = load_scene("gas_pocket_2d", COARSE + ["numerics.t_end=0.6", "output.snapshot_every=0.3",
+                                              "phases.liquid.dissipation_limiter=3.0"])
+    ds = read_run(write_run(simulate(sc), tmp_path / "ld.nc"))
+    assert "low_dissipation" in ds.attrs["effects"].split(",")
+    s = sc.case.summary(ds, sc)
+    assert abs(s["R_max_error"]) < 0.5 * abs(plain["R_max_error"])
+    assert abs(s["p_pocket_min_error"]) < 0.5 * abs(plain["p_pocket_min_error"])
+    assert abs(s["R_max_error"]) < 0.02 and abs(s["p_pocket_min_error"]) < 0.06
+    assert abs(s["period_error"]) < 0.01
+    E = ds["kinetic_energy"].values + ds["internal_energy"].values
+    assert np.max(np.diff(E)) <= 1e-12 * abs(E[0])
+    m = ds["phase_mass"].values
+    assert np.max(np.abs(m / m[:, :1] - 1)) < 1e-12
+    assert np.nanmax(ds["void_particles"].values) == 0
+    assert np.nanmin(ds["filling_min"].values) > 0.9

@@ -1,16 +1,19 @@
-"""Benchmark: what the cavitation floor (docs/METHOD.md §3.6) costs in the
-same-phase flux loop and in the primitive-variable pass.
+"""Benchmark: what the two effects that act through the phase table cost — the
+cavitation floor (docs/METHOD.md §3.6) and the liquid's dissipation limiter
+(low_dissipation, §2.3) — in the same-phase flux loop, and the floor in the
+primitive-variable pass.
 
 The 2D lattice of bench_flux_loop.py (123 x 123 = 15,129 liquid particles,
 c0 = 1,500 m/s), velocities of +-1 m/s so that rho0 c0 |du| ~ 1.5 MPa puts
 most pairs below p_cav = 2,339 Pa: the floor active on most pairs, against
 the same loop with the floor inert (PMIN = -inf, as every scene without the
-effect runs). CPU time per call, best of 5 (the JIT compile excluded,
-reported apart). Run on an idle machine; compare "inert" with the same loop
-of a tree without the floor (python benchmarks/bench_flux_loop.py same_vl_ac
-there) for the cost of the compare itself.
+effect runs); the limiter (DLIM = 3) acting on every pair against DLIM = 0.
+CPU time per call, best of 5, the variants alternated twice (the JIT compile
+excluded, reported apart). Run on an idle machine; compare "inert" with the
+same loop of a tree without the effects (python benchmarks/bench_flux_loop.py
+same_vl_ac there) for the cost of the compares themselves.
 
-    python benchmarks/bench_cavitation.py
+    python benchmarks/bench_phase_table_effects.py
 """
 import sys
 import time
@@ -23,9 +26,10 @@ from bench_flux_loop import EOS, setup  # noqa: E402
 
 from sphimpact.engine.state import primitives  # noqa: E402
 from sphimpact.physics import fluxes as F  # noqa: E402
-from sphimpact.physics.eos import PMIN  # noqa: E402
+from sphimpact.physics.eos import DLIM, PMIN  # noqa: E402
 
 PCAV = 2339.0
+LIMITER = 3.0       # Zhang, Hu & Adams 2017
 
 
 def best_time(f, args, reps):
@@ -46,6 +50,8 @@ def main():
     inert = np.ascontiguousarray(EOS)
     floored = inert.copy()
     floored[:, PMIN] = PCAV
+    limited = inert.copy()
+    limited[:, DLIM] = LIMITER
     dm, dom, dq = np.zeros(n), np.zeros(n), np.zeros((d, n))
 
     def loop_args(eos):
@@ -63,10 +69,14 @@ def main():
     print(f"2D, {n} particles, {k1} same-phase pairs; pairs below p_cav (first-order "
           f"estimate): {np.mean(pstar < PCAV):.0%}; setup + compile {compile_s:.1f} s")
     reps = max(5, int(3e6 / k1))
-    for label, eos in (("inert (PMIN = -inf)", inert), ("floored (p_cav = 2339 Pa)", floored)):
-        t = best_time(F.same_vl_ac, loop_args(eos), reps)
-        print(f"  same_vl_ac, floor {label:26s}: {k1 / t / 1e6:6.2f} Mpairs/s "
-              f"({t * 1e9 / k1:.1f} ns/pair)")
+    variants = (("inert (PMIN = -inf, DLIM = 0)", inert),
+                ("floored (p_cav = 2339 Pa)", floored),
+                ("limited (dissipation_limiter = 3)", limited))
+    for _ in range(2):
+        for label, eos in variants:
+            t = best_time(F.same_vl_ac, loop_args(eos), reps)
+            print(f"  same_vl_ac, {label:34s}: {k1 / t / 1e6:6.2f} Mpairs/s "
+                  f"({t * 1e9 / k1:.1f} ns/pair)")
     # the primitive pass: n particles, one compare each (positions unused)
     lay_y = np.zeros((2 * d + 2, n))
     lay_y[d] = S["om"]
