@@ -41,6 +41,8 @@ class GasPocket2D(Case):
     report_sections = (
         ("Pocket radius and pressure against the Rayleigh-Plesset model (docs/METHOD.md "
          "\u00a75.2)", "sphimpact.report.gas_pocket:section_pocket"),
+        ("Convergence over three cycles, with and without the remedies",
+         "sphimpact.report.gas_pocket:section_pocket_convergence"),
         ("Void diagnostics", "sphimpact.report.gas_pocket:section_void"),
     )
 

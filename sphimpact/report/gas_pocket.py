@@ -4,6 +4,9 @@
   model started from each run's own initial areas
   (``GasPocket2D.reference_model``), with the first maximum of the radius,
   the pocket pressure there and the period (``GasPocket2D.summary``);
+* the worst error over three cycles against the resolution, per initial
+  pocket pressure and per remedy (none, the cavitation floor, the liquid's
+  low-dissipation flux);
 * void diagnostics: void-flagged particles, the global volume balance and
   the minimum filling ratio against time (any kind's runs: the wave impact
   uses it too).
@@ -108,6 +111,68 @@ def section_pocket(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
     return "\n".join(out)
 
 
+def remedy(scene) -> str:
+    """The anti-void / anti-damping remedies a gas-pocket scene uses."""
+    liquid = scene.data["phases"]["liquid"]
+    names = [n for key, n in (("p_cavitation", "cavitation floor"),
+                              ("dissipation_limiter", "low dissipation")) if key in liquid]
+    return " + ".join(names) or "none"
+
+
+_WORST = (("R_max_error_worst", "R max", "-"), ("p_pocket_min_error_worst", "p at R max", "--"),
+          ("period_error_worst", "period", ":"))
+
+
+def section_pocket_convergence(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
+    rows = []
+    for r in runs:
+        s = _series(sweep, r).get("summary", {})
+        if s.get("cycles", 0) < 1:
+            continue
+        rows.append({"pocket_p0": r.scene.get("pocket.pressure") / r.p0, "remedy": remedy(r.scene),
+                     "dx_m": r.dx, "cycles": s["cycles"],
+                     **{k: s[k] for k, _, _ in _WORST},
+                     **{k: v for k, v in s.items() if k.startswith("cycle") and
+                        k.endswith("_error")}})
+    if not rows:
+        return None
+    table = pd.DataFrame(rows).sort_values(["pocket_p0", "remedy", "dx_m"])
+    pressures = sorted(table["pocket_p0"].unique())
+    remedies = sorted(table["remedy"].unique())
+    fig = figs.figure(3.0 * len(pressures) + 1.5, 3.8)
+    axs = np.atleast_1d(fig.subplots(1, len(pressures), sharey=True))
+    for ax, pr in zip(axs, pressures):
+        for k, rem in enumerate(remedies):
+            g = table[(table["pocket_p0"] == pr) & (table["remedy"] == rem)]
+            if g.empty:
+                continue
+            for key, lab, ls in _WORST:
+                ax.loglog(g["dx_m"], 100 * np.abs(g[key]), color=f"C{k}", ls=ls, marker="o",
+                          ms=3.5, label=f"{rem}: {lab}" if ax is axs[0] else None)
+        ax.set_title(f"{pr:g} p0", fontsize=9)
+        ax.set_xlabel("dx  [m]")
+        ax.grid(True, which="both", alpha=0.3)
+    axs[0].set_ylabel("worst |error| over the cycles  [%]")
+    fig.legend(fontsize=7, loc="outside lower center", ncol=3)
+    rel = figs.save_csv(table, "pocket_convergence")
+    cols = {"pocket_p0": "pocket [p0]", "remedy": "remedy", "dx_m": "dx [m]", "cycles": "cycles"}
+    for c in range(1, 4):
+        for key, lab in (("R_max", "R max"), ("p_pocket_min", "p"), ("period", "period")):
+            if f"cycle{c}_{key}_error" in table:
+                cols[f"cycle{c}_{key}_error"] = f"cycle {c}: {lab}"
+    return "\n".join([
+        "<p>The worst error against the lossless Rayleigh&ndash;Plesset model over the "
+        "complete cycles of each run (up to three), against the particle spacing, per initial "
+        "pocket pressure; colour: the remedy (none; the liquid's cavitation floor, "
+        "docs/METHOD.md &sect;3.6; the liquid's low-dissipation Riemann flux, &sect;2.3); "
+        "solid: the largest radius, dashed: the pocket pressure there, dotted: the period.</p>",
+        figs.save_fig(fig, "pocket_convergence", "pocket errors against resolution",
+                      "Worst error over three cycles against dx, per pocket pressure and "
+                      "remedy."),
+        f'<p>Cycle by cycle: <a href="{_esc(rel)}">pocket_convergence.csv</a>.</p>',
+        _html_table(table, cols)])
+
+
 def section_void(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
     runs = [r for r in runs if "void_particles" in _void_series(sweep, r)]
     if not runs:
@@ -151,4 +216,4 @@ def section_void(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
                             "filling_min_bulk": "min bulk filling"})])
 
 
-__all__ = ["section_pocket", "section_void"]
+__all__ = ["section_pocket", "section_pocket_convergence", "section_void"]
