@@ -239,13 +239,25 @@ def _low_dissipation(scene) -> bool:
 
 
 def _check_low_dissipation(case, data: dict) -> None:
-    """The limiter is one of the acoustic (linearised) solver."""
+    """The limiter is one of the acoustic (linearised) solver, and not for a
+    liquid with a free surface (gauge pressures, p_ref = 0): there a wall pair's
+    pressure is ~0 at the surface and only the upwind term rho c u_n keeps a
+    surface particle off the wall (measured: the dam break at H/dx = 40 loses
+    its surge-front particle through the floor at t = 0.066 s; docs/METHOD.md §2.3)."""
     riemann = data.get("numerics", {}).get("riemann", "acoustic")
-    for n in case.phases(data):
-        if "dissipation_limiter" in data["phases"][n] and riemann != "acoustic":
+    names = case.phases(data)
+    pref = rest_pressures(data["phases"], names)
+    for n in names:
+        if "dissipation_limiter" not in data["phases"][n]:
+            continue
+        if riemann != "acoustic":
             raise err(f"phases.{n}.dissipation_limiter",
                       f'limits the acoustic Riemann solver\'s dissipation (numerics.riemann is '
                       f'"{riemann}"): set numerics.riemann = "acoustic" or remove it')
+        if pref[n] == 0.0:
+            raise err(f"phases.{n}.dissipation_limiter",
+                      "not for a liquid with a free surface (p_ref = 0: its walls need the full "
+                      "upwind term to hold the surface particles off them): remove it")
 
 
 def _threads(nt: int) -> int:

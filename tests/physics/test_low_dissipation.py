@@ -160,8 +160,9 @@ def test_limiter_conserves_mass_and_momentum_and_is_inert_when_off():
 
 def test_scene_key_effect_disable_refusals_and_scaling():
     """The key implies the effect; [effects] disable gives the engine a zero
-    limiter; a gas's limiter and one with the exact solver are refused naming
-    the key; eta is dimensionless: Froude scaling keeps it."""
+    limiter; a gas's limiter, one with the exact solver and one for a liquid
+    with a free surface are refused naming the key; eta is dimensionless:
+    Froude scaling keeps it."""
     over = {"phases.liquid.dissipation_limiter": LIM, "numerics.dx": 0.25}
     sc = load_scene("gas_pocket_2d", over)
     assert "low_dissipation" in sc.implied_effects()
@@ -177,5 +178,8 @@ def test_scene_key_effect_disable_refusals_and_scaling():
         load_scene("gas_pocket_2d", {"phases.gas.dissipation_limiter": LIM})
     with pytest.raises(InputError, match="phases.liquid.dissipation_limiter"):
         load_scene("gas_pocket_2d", dict(over, **{"numerics.riemann": "exact"}))
+    # a free surface (gauge pressures): the walls need the full upwind term (METHOD §2.3)
+    with pytest.raises(InputError, match="phases.liquid.dissipation_limiter.*free surface"):
+        load_scene("dam_break_2d", {"phases.liquid.dissipation_limiter": LIM})
     for law in ("cfs", "pfs"):
         assert froude_scaled(sc, 40.0, law, law).get("phases.liquid.dissipation_limiter") == LIM
