@@ -239,25 +239,13 @@ def _low_dissipation(scene) -> bool:
 
 
 def _check_low_dissipation(case, data: dict) -> None:
-    """The limiter is one of the acoustic (linearised) solver, and not for a
-    liquid with a free surface (gauge pressures, p_ref = 0): there a wall pair's
-    pressure is ~0 at the surface and only the upwind term rho c u_n keeps a
-    surface particle off the wall (measured: the dam break at H/dx = 40 loses
-    its surge-front particle through the floor at t = 0.066 s; docs/METHOD.md §2.3)."""
+    """The limiter is one of the acoustic (linearised) solver."""
     riemann = data.get("numerics", {}).get("riemann", "acoustic")
-    names = case.phases(data)
-    pref = rest_pressures(data["phases"], names)
-    for n in names:
-        if "dissipation_limiter" not in data["phases"][n]:
-            continue
-        if riemann != "acoustic":
+    for n in case.phases(data):
+        if "dissipation_limiter" in data["phases"][n] and riemann != "acoustic":
             raise err(f"phases.{n}.dissipation_limiter",
                       f'limits the acoustic Riemann solver\'s dissipation (numerics.riemann is '
                       f'"{riemann}"): set numerics.riemann = "acoustic" or remove it')
-        if pref[n] == 0.0:
-            raise err(f"phases.{n}.dissipation_limiter",
-                      "not for a liquid with a free surface (p_ref = 0: its walls need the full "
-                      "upwind term to hold the surface particles off them): remove it")
 
 
 def _threads(nt: int) -> int:
@@ -472,8 +460,9 @@ EFFECTS: tuple[Effect, ...] = (
     ),
     Effect(
         "low_dissipation",
-        "a liquid's acoustic Riemann solver (same-phase and wall pairs) with the dissipation "
-        "limiter phases.<name>.dissipation_limiter (Zhang, Hu & Adams 2017; physics/riemann.py)",
+        "a liquid's acoustic Riemann solver with the dissipation limiter "
+        "phases.<name>.dissipation_limiter (Zhang, Hu & Adams 2017; physics/riemann.py) in its "
+        "same-phase pairs and in its wall pairs that leave the wall",
         implied=_low_dissipation,
         check=_check_low_dissipation,
         switch=False,   # the phase table's DLIM column: 0 unless active

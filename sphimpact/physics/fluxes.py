@@ -17,10 +17,12 @@ For a pair (i, j) with e = e_ij, A = A_ij, w = omega_i omega_j:
                physics/walls.py; e_ij = -n).
   cavitation   p_E and p* are floored at the phase's cavitation pressure
                (eos.PMIN, -inf without one): a pair never pulls below it.
-  low          the acoustic solver of a same-phase pair and of a wall pair
-  dissipation  takes the dissipation limiter of the (fluid) particle's phase
-               (eos.DLIM, 0 without one: riemann.acoustic_star_lim; Zhang, Hu &
-               Adams 2017); interface pairs keep the full upwind term.
+  low          the acoustic solver of a same-phase pair takes the dissipation
+  dissipation  limiter of its phase (eos.DLIM, 0 without one:
+               riemann.acoustic_star_lim; Zhang, Hu & Adams 2017), a wall pair
+               that of the fluid particle's phase where the particle leaves the
+               wall (no upwind term there); an approaching wall pair and
+               interface pairs keep the full upwind term.
 
 Pair terms of fluid pairs are antisymmetric, so mass and momentum are
 conserved to round-off. The loops below are *how* the pairs run (serial
@@ -237,8 +239,10 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool, force: bool = Fals
                 pl += 0.5 * rr[k] * rhoe[i] * ge
                 pr -= 0.5 * rr[k] * rhor[j] * ge
             if riemann == ACOUSTIC:
-                # [low_dissipation] a wall pair takes the fluid phase's limiter (METHOD §2.3)
-                eta = eos[phasee[i], DLIM] if wall else 0.0
+                # [low_dissipation] a wall pair takes the fluid phase's limiter where the
+                # particle leaves the wall, the full term where it approaches (the wall's
+                # impermeability; METHOD §2.3)
+                eta = eos[phasee[i], DLIM] if wall and uln < urn else 0.0
                 ps, us, _, _ = acoustic_star_lim(rhoe[i], uln, pl, ce[i], rhor[j], urn, pr, cr[j],
                                                  eta)
             else:

@@ -1,6 +1,6 @@
 """The low_dissipation effect (docs/METHOD.md §2.3): a liquid's acoustic Riemann
 solver with the dissipation limiter of Zhang, Hu & Adams 2017, in its
-same-phase and wall pairs.
+same-phase pairs and in its wall pairs that leave the wall.
 
 References: the limiter's closed form (p* = the impedance-weighted mean
 pressure where the pair separates, + Z_L Z_R/(Z_L + Z_R) eta du^2/c_m in weak
@@ -110,9 +110,10 @@ def test_separating_liquid_pair_feels_no_velocity_tension():
 
 
 def test_liquid_at_a_wall_leaving_and_approaching():
-    """The wall pair takes the fluid phase's limiter: a particle leaving the
-    wall at 1 m/s is pushed with p (plain: p - rho c u = -199 kPa), one
-    approaching at 1 m/s with p + rho c u f, f = eta 2u/c."""
+    """A particle leaving the wall at 1 m/s is pushed with p (plain:
+    p - rho c u = -199 kPa: the limiter); one approaching at 1 m/s with the
+    full p + rho c u of the plain solver, bit for bit (the wall's
+    impermeability: a limited term lets a particle in tension through it)."""
     off, on = tables()
     walls = np.array([[[0.0], [1.0], [0.0]]])      # point, inward normal, wall velocity
     x = np.array([[0.06]])
@@ -126,8 +127,9 @@ def test_liquid_at_a_wall_leaving_and_approaching():
     rest = dq(on, 0.0)
     assert rest > 0.0 and dq(off, 1.0) < 0.0
     np.testing.assert_allclose(dq(on, 1.0), rest, rtol=1e-12)
-    pstar = P0 + LIQ["rho0"] * LIQ["c0"] * 1.0 * (LIM * 2.0 / LIQ["c0"])
-    np.testing.assert_allclose(dq(on, -1.0), rest * pstar / P0, rtol=1e-12)
+    assert dq(on, -1.0) == dq(off, -1.0)
+    np.testing.assert_allclose(dq(on, -1.0), rest * (P0 + LIQ["rho0"] * LIQ["c0"]) / P0,
+                               rtol=1e-12)
 
 
 def test_limiter_conserves_mass_and_momentum_and_is_inert_when_off():
@@ -160,8 +162,8 @@ def test_limiter_conserves_mass_and_momentum_and_is_inert_when_off():
 
 def test_scene_key_effect_disable_refusals_and_scaling():
     """The key implies the effect; [effects] disable gives the engine a zero
-    limiter; a gas's limiter, one with the exact solver and one for a liquid
-    with a free surface are refused naming the key; eta is dimensionless:
+    limiter; a gas's limiter and one with the exact solver are refused naming
+    the key (a free-surface liquid may have one); eta is dimensionless:
     Froude scaling keeps it."""
     over = {"phases.liquid.dissipation_limiter": LIM, "numerics.dx": 0.25}
     sc = load_scene("gas_pocket_2d", over)
@@ -178,8 +180,7 @@ def test_scene_key_effect_disable_refusals_and_scaling():
         load_scene("gas_pocket_2d", {"phases.gas.dissipation_limiter": LIM})
     with pytest.raises(InputError, match="phases.liquid.dissipation_limiter"):
         load_scene("gas_pocket_2d", dict(over, **{"numerics.riemann": "exact"}))
-    # a free surface (gauge pressures): the walls need the full upwind term (METHOD §2.3)
-    with pytest.raises(InputError, match="phases.liquid.dissipation_limiter.*free surface"):
-        load_scene("dam_break_2d", {"phases.liquid.dissipation_limiter": LIM})
+    assert "low_dissipation" in load_scene(
+        "dam_break_2d", {"phases.liquid.dissipation_limiter": LIM}).implied_effects()
     for law in ("cfs", "pfs"):
         assert froude_scaled(sc, 40.0, law, law).get("phases.liquid.dissipation_limiter") == LIM
