@@ -174,11 +174,12 @@ def test_low_dissipation_liquid_damps_the_cycle_less(cycle, tmp_path):
     """The same cycle (2 p0, dx = 0.25 m, 0.6 s) with the liquid's dissipation
     limiter (eta = 3, Zhang, Hu & Adams 2017; docs/METHOD.md §2.3): the
     upwind term that damps the slow pocket mode is gone where the liquid
-    separates and quadratic where it compresses. Observed: R_max -1.26 %
-    (plain solver -3.9 %), pocket pressure there +3.6 % (+11.7 %), period
-    -0.1 %; over three cycles (1.7 s) -1.3/-2.1/-4.5 % against
-    -3.9/-8.3/-11.4 %. Asserted: the amplitude errors at most half the plain
-    run's (the fixture `cycle`), within 2 % and 6 % (the observed with a
+    separates and quadratic where it compresses (at the walls: gone where a
+    particle leaves). Observed: R_max -1.34 % (plain solver -3.9 %), pocket
+    pressure there +3.8 % (+11.7 %), period +0.1 %; over three cycles (1.7 s)
+    -1.3/-4.7/-8.5 % against -3.9/-8.3/-11.4 %. Asserted: the amplitude
+    errors at most half the plain run's (the fixture `cycle`), within 2 % and
+    6 % (the observed with a
     margin of ~1.6x), the period within 1 %; and what the remedy must not
     cost: energy never created in a step (1e-12 E0, as
     test_total_energy_never_grows), mass to round-off, no void-flagged
