@@ -40,7 +40,8 @@ from sphimpact.jit import variant
 
 from sphimpact.physics.eos import RHO0, C0, GAMMA, PMIN, PREF, DLIM, eos_density_sound
 from sphimpact.physics.muscl import MINMOD, minmod, van_leer
-from sphimpact.physics.riemann import acoustic_sample_lim, acoustic_star_lim, exact_sample, exact_star
+from sphimpact.physics.riemann import (acoustic_sample_lim, acoustic_star_lim, exact_sample,
+                                       exact_star)
 
 ACOUSTIC, EXACT = 0, 1
 RIEMANN_SOLVERS = {"acoustic": ACOUSTIC, "exact": EXACT}

@@ -35,8 +35,10 @@ def test_remedy_names_the_liquid_keys():
 
 def test_convergence_section_table_and_figure(tmp_path):
     ld = {"phases.liquid.dissipation_limiter": 3.0}
-    runs = [_run("p2_ld_dx0.25", 0.25, 2 * P0, ld, -0.04), _run("p2_dx0.25", 0.25, 2 * P0, {}, -0.11),
-            _run("p2_dx0.125", 0.125, 2 * P0, {}, -0.05), _run("p10_dx0.25", 0.25, 10 * P0, {}, -0.2)]
+    runs = [_run("p2_ld_dx0.25", 0.25, 2 * P0, ld, -0.04),
+            _run("p2_dx0.25", 0.25, 2 * P0, {}, -0.11),
+            _run("p2_dx0.125", 0.125, 2 * P0, {}, -0.05),
+            _run("p10_dx0.25", 0.25, 10 * P0, {}, -0.2)]
     sweep = Sweep(path=tmp_path, label="gp", index=pd.DataFrame(), axes=[], runs=runs)
     figs = _Figures(tmp_path / "out", "gp")
     html = section_pocket_convergence(sweep, runs, figs)
