@@ -140,15 +140,22 @@ def section_pocket_convergence(sweep: Sweep, runs: list, figs: _Figures) -> str 
     pressures = sorted(table["pocket_p0"].unique())
     remedies = sorted(table["remedy"].unique())
     fig = figs.figure(3.0 * len(pressures) + 1.5, 3.8)
+    from matplotlib.ticker import NullFormatter
     axs = np.atleast_1d(fig.subplots(1, len(pressures), sharey=True))
+    labelled = set()
     for ax, pr in zip(axs, pressures):
         for k, rem in enumerate(remedies):
             g = table[(table["pocket_p0"] == pr) & (table["remedy"] == rem)]
             if g.empty:
                 continue
             for key, lab, ls in _WORST:
+                name = f"{rem}: {lab}"
                 ax.loglog(g["dx_m"], 100 * np.abs(g[key]), color=f"C{k}", ls=ls, marker="o",
-                          ms=3.5, label=f"{rem}: {lab}" if ax is axs[0] else None)
+                          ms=3.5, label=None if name in labelled else name)
+                labelled.add(name)
+        dxs = sorted(table.loc[table["pocket_p0"] == pr, "dx_m"].unique())
+        ax.set_xticks(dxs, [f"{v:g}" for v in dxs])
+        ax.xaxis.set_minor_formatter(NullFormatter())
         ax.set_title(f"{pr:g} p0", fontsize=9)
         ax.set_xlabel("dx  [m]")
         ax.grid(True, which="both", alpha=0.3)
