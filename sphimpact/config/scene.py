@@ -114,6 +114,10 @@ _PHASE_SPECS: dict[str, Spec] = {
                                "(Zhang, Hu & Adams 2017 use 3)"),
 }
 
+#: Phase keys of a Tait liquid only, and why a gas has none.
+_LIQUID_ONLY = {"p_cavitation": "whose pressure stays > 0",
+                "dissipation_limiter": "which needs the upwind dissipation to capture its shocks"}
+
 _PHASE_MISSING_HINT = {
     "rho0": "the reference density in kg/m^3",
     "c0": "the reference sound speed in m/s",
@@ -637,14 +641,10 @@ def _validate_phases(kind: str, phases: Any) -> dict:
                 res[k] = default_eos(name)
             elif k in _PHASE_REQUIRED:
                 raise err(f"{field}.{k}", f"missing; give {_PHASE_MISSING_HINT[k]} in [{field}]")
-        if "p_cavitation" in res and res["eos"] != "tait":
-            raise err(f"{field}.p_cavitation", f'only for a liquid (eos = "tait"; this phase is '
-                                               f'"{res["eos"]}", whose pressure stays > 0): '
-                                               'remove it')
-        if "dissipation_limiter" in res and res["eos"] != "tait":
-            raise err(f"{field}.dissipation_limiter",
-                      f'only for a liquid (eos = "tait"; this phase is "{res["eos"]}": a gas '
-                      'needs the upwind dissipation to capture its shocks): remove it')
+        for k, why in _LIQUID_ONLY.items():
+            if k in res and res["eos"] != "tait":
+                raise err(f"{field}.{k}", f'only for a liquid (eos = "tait"; this phase is '
+                                          f'"{res["eos"]}", {why}): remove it')
         if "p_ref" in res and res["eos"] != "tait":
             raise err(f"{field}.p_ref", f'only allowed for eos = "tait" (this phase is '
                                         f'"{res["eos"]}"); remove p_ref or set eos = "tait"')

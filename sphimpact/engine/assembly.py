@@ -35,7 +35,6 @@ from sphimpact.errors import InputError
 from sphimpact.jit import dim_tag
 from sphimpact.physics.effects import (EFFECTS, KEY_PATHS, effect, key_index, key_value,
                                       key_values)
-from sphimpact.physics.eos import DLIM, PMIN
 from sphimpact.physics.fluxes import RIEMANN_SOLVERS, same_phase_variant
 from sphimpact.physics.muscl import LIMITERS
 from sphimpact.physics.spring_wall import (engine_spring, probes_with_spring, record_spring,
@@ -138,10 +137,9 @@ class Engine:
                                      self.eta)
         panel = engine_panel(scene, setup, "wall_panel" in self.effects, len(rk_b))
         eos = np.array(setup.eos, dtype=float)
-        if "cavitation" not in self.effects:
-            eos[:, PMIN] = -np.inf      # the floor is inert (physics/eos.py)
-        if "low_dissipation" not in self.effects:
-            eos[:, DLIM] = 0.0          # the full upwind dissipation (physics/riemann.py)
+        for e in EFFECTS:               # phase-table effects that are off: inert columns
+            if e.phase_column is not None and e.name not in self.effects:
+                eos[:, e.phase_column[0]] = e.phase_column[1]
         self.params = Params(self.cfl, self.grav, self.eta, self.shift, rk_a, rk_b, eos,
                              walls, gvec,
                              probe_pts, iprobe, lo, hi, 1, self.rows, dim_tag(d),

@@ -20,11 +20,13 @@ before the engine is imported.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from typing import Any, Callable
 
 from sphimpact.config.specs import (Bool, Choice, Num, NumList, Spec, WallRef, err, positive,
                                     rest_pressures)
+from sphimpact.physics.eos import DLIM, PMIN
 
 __all__ = ["Effect", "Key", "WorkArray", "Column", "EFFECTS", "EFFECT_NAMES", "SWITCH_NAMES",
            "KEY_PATHS",
@@ -85,6 +87,9 @@ class Effect:
     #: the engine fills only when it is active), so it has no compiled switch
     #: and no stepper variant of its own
     switch: bool = True
+    #: (column of the phase table, inert value): the column such an effect acts
+    #: through, which the engine sets to the inert value where the effect is off
+    phase_column: tuple[int, float] | None = None
 
 
 #: Laws of a moving wall (physics/wall_motion.py): displacement s(t) along the
@@ -215,9 +220,11 @@ def _check_standoff(case, data: dict) -> None:
                                             "numerics.shifting = true, or wall_standoff = 0")
 
 
-def _cavitating(scene) -> bool:
-    """A phase in use gives phases.<name>.p_cavitation."""
-    return any("p_cavitation" in scene.data["phases"][name] for name in scene.phases)
+def _phase_gives(key: str):
+    """The scene rule of a phase-table effect: a phase in use gives phases.<name>.<key>."""
+    def implied(scene) -> bool:
+        return any(key in scene.data["phases"][name] for name in scene.phases)
+    return implied
 
 
 def _check_cavitation(case, data: dict) -> None:
@@ -231,11 +238,6 @@ def _check_cavitation(case, data: dict) -> None:
                       f"{pc:g} Pa is not below the liquid's rest pressure {pref[n]:g} Pa "
                       "(at rest it would cavitate): give a lower one, e.g. 2339 Pa (water's vapour "
                       "pressure at 20 C)")
-
-
-def _low_dissipation(scene) -> bool:
-    """A phase in use gives phases.<name>.dissipation_limiter."""
-    return any("dissipation_limiter" in scene.data["phases"][name] for name in scene.phases)
 
 
 def _check_low_dissipation(case, data: dict) -> None:
@@ -454,18 +456,20 @@ EFFECTS: tuple[Effect, ...] = (
         "cavitation",
         "one-fluid pressure cut-off: a liquid's pressure, Riemann and contact pressures "
         "floored at its phases.<name>.p_cavitation (physics/eos.py, physics/fluxes.py)",
-        implied=_cavitating,
+        implied=_phase_gives("p_cavitation"),
         check=_check_cavitation,
-        switch=False,   # the phase table's PMIN column: -inf unless active
+        switch=False,
+        phase_column=(PMIN, -math.inf),   # max(p, -inf) = p: the floor is inert
     ),
     Effect(
         "low_dissipation",
         "a liquid's acoustic Riemann solver with the dissipation limiter "
         "phases.<name>.dissipation_limiter (Zhang, Hu & Adams 2017; physics/riemann.py) in its "
         "same-phase pairs and in its wall pairs that leave the wall",
-        implied=_low_dissipation,
+        implied=_phase_gives("dissipation_limiter"),
         check=_check_low_dissipation,
-        switch=False,   # the phase table's DLIM column: 0 unless active
+        switch=False,
+        phase_column=(DLIM, 0.0),         # eta = 0: the plain acoustic solver
     ),
 )
 

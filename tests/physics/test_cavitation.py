@@ -16,18 +16,16 @@ from scipy.integrate import quad
 
 from sphimpact.config.scene import load_scene
 from sphimpact.engine.assembly import Engine, evaluate_rhs
-from sphimpact.engine.stepper import Switches
 from sphimpact.physics.eos import (PMIN, cavitating_internal_energy, eos_density,
                                    eos_pressure, internal_energy_table, phase_table,
                                    table_internal_energy)
-from sphimpact.physics.fluxes import ACOUSTIC, EXACT, same_phase_variant
+from sphimpact.physics.fluxes import ACOUSTIC, EXACT
 from sphimpact.workflow.campaign import froude_scaled
 
-P0 = 1.2 * 343.0 ** 2 / 1.4          # the gas p0 (= K), the liquid's rest pressure
+from pair_states import (ETA_H, GAS, LIQ, P0, assert_conserving_and_inert, jittered_lattice,
+                         pack, switches, wall_particle_dq)
+
 PCAV = 2339.0                         # Pa, water's vapour pressure at 20 C
-LIQ = dict(rho0=1000.0, c0=300.0, gamma=7.0, p_ref=P0)
-GAS = dict(rho0=1.2, c0=343.0, gamma=1.4, p_ref=P0)
-ETA = 1.5
 
 
 def tables():
@@ -37,14 +35,7 @@ def tables():
     return off, on
 
 
-def sw(mus=False, rie=ACOUSTIC, walls=False, ren=False):
-    return Switches(gravity=0, walls=int(walls), interface=1, muscl=int(mus),
-                    renormalization=int(ren), shifting=0, wall_motion=0, spring_wall=0,
-                    same_variant=same_phase_variant(mus, 1, rie, False), riemann=rie)
-
-
-def pack(x, omega, m, u):
-    return np.vstack([x, omega[None], m[None], m * u])
+sw = switches
 
 
 def test_table_has_the_floor_only_when_given():
@@ -100,11 +91,11 @@ def test_separating_liquid_pair_pulls_with_the_cavitation_pressure(rie):
     mus = False
     off, on = tables()
     y_rest, phase = _pair(0.0)
-    dq_rest = evaluate_rhs(y_rest, phase, on, np.zeros((0, 3, 1)), np.zeros(1), ETA,
+    dq_rest = evaluate_rhs(y_rest, phase, on, np.zeros((0, 3, 1)), np.zeros(1), ETA_H,
                            sw(mus, rie))[0][3]
     y, _ = _pair(1.0)
-    dy_on = evaluate_rhs(y, phase, on, np.zeros((0, 3, 1)), np.zeros(1), ETA, sw(mus, rie))[0]
-    dy_off = evaluate_rhs(y, phase, off, np.zeros((0, 3, 1)), np.zeros(1), ETA, sw(mus, rie))[0]
+    dy_on = evaluate_rhs(y, phase, on, np.zeros((0, 3, 1)), np.zeros(1), ETA_H, sw(mus, rie))[0]
+    dy_off = evaluate_rhs(y, phase, off, np.zeros((0, 3, 1)), np.zeros(1), ETA_H, sw(mus, rie))[0]
     assert np.all(dq_rest != 0.0) and dq_rest[0] == -dq_rest[1]
     # without the floor: tension (the pair pulls its particles together)
     assert np.sign(dy_off[3, 0]) == -np.sign(dq_rest[0])
@@ -116,15 +107,7 @@ def test_liquid_leaving_a_wall_pulls_it_with_the_cavitation_pressure():
     """A liquid particle leaving a wall at 1 m/s: the mirror contact gives
     p* = p - rho c u = -199 kPa without the floor, p_cav with it."""
     off, on = tables()
-    walls = np.array([[[0.0], [1.0], [0.0]]])      # point, inward normal, wall velocity
-    x = np.array([[0.06]])
-    phase = np.array([1], np.int64)
-    omega = np.array([0.1])
-
-    def dq(table, u):
-        y = pack(x, omega, LIQ["rho0"] * omega, np.array([[u]]))
-        return evaluate_rhs(y, phase, table, walls, np.zeros(1), ETA, sw(walls=True))[0][3, 0]
-
+    dq = wall_particle_dq
     rest = dq(on, 0.0)
     assert rest > 0.0                                # the wall pushes the particle away
     assert dq(off, 1.0) < 0.0                        # tension: the wall pulls it back
@@ -137,26 +120,11 @@ def test_floor_conserves_mass_and_momentum_and_is_inert_when_off():
     renormalisation on. Sum dm and sum dq vanish to round-off (1e-13 of
     sum |.|: see tests/engine/test_stage_conservation.py), the floor changes
     the RHS, and a floor of -inf gives bitwise the RHS without the effect."""
-    rng = np.random.default_rng(7)
-    dx = 0.1
-    g = (np.arange(16) + 0.5) * dx
-    x = np.array([a.ravel() for a in np.meshgrid(g, g, indexing="ij")])
-    x += 0.2 * dx * rng.uniform(-1, 1, x.shape)
-    n = x.shape[1]
-    phase = np.ones(n, np.int64)
-    omega = dx ** 2 * rng.uniform(0.9, 1.1, n)
-    rho = 1000.0 * rng.uniform(0.999, 1.001, n)
-    y = pack(x, omega, rho * omega, rng.uniform(-5, 5, (2, n)))
+    y, phase = jittered_lattice(7)
     off, on = tables()
-    args = (np.zeros((0, 3, 2)), np.zeros(2), ETA, sw(mus=True, ren=True))
-    dy_on = evaluate_rhs(y, phase, on, *args)[0]
-    dy_off = evaluate_rhs(y, phase, off, *args)[0]
-    for r in range(3, 6):
-        assert abs(dy_on[r].sum()) <= 1e-13 * np.abs(dy_on[r]).sum(), r
-    assert np.abs(dy_on[4:] - dy_off[4:]).max() > 1e-3 * np.abs(dy_off[4:]).max()
     inert = on.copy()
     inert[:, PMIN] = -np.inf
-    assert np.array_equal(evaluate_rhs(y, phase, inert, *args)[0], dy_off)
+    assert_conserving_and_inert(y, phase, off, on, inert)
 
 
 def test_scene_key_effect_disable_and_froude_scaling():

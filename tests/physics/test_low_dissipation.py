@@ -16,35 +16,21 @@ import pytest
 
 from sphimpact.config.scene import load_scene
 from sphimpact.engine.assembly import Engine, evaluate_rhs
-from sphimpact.engine.stepper import Switches
 from sphimpact.errors import InputError
 from sphimpact.physics.eos import DLIM, phase_table
-from sphimpact.physics.fluxes import ACOUSTIC, same_phase_variant
 from sphimpact.physics.riemann import (acoustic_sample, acoustic_sample_lim, acoustic_star,
                                        acoustic_star_lim)
 from sphimpact.workflow.campaign import froude_scaled
 
-P0 = 1.2 * 343.0 ** 2 / 1.4          # the gas p0 (= K), the liquid's rest pressure
-LIQ = dict(rho0=1000.0, c0=300.0, gamma=7.0, p_ref=P0)
-GAS = dict(rho0=1.2, c0=343.0, gamma=1.4, p_ref=P0)
-ETA_H = 1.5                           # smoothing length factor
+from pair_states import (ETA_H, GAS, LIQ, P0, assert_conserving_and_inert, jittered_lattice,
+                         pack, switches as sw, wall_particle_dq)
+
 LIM = 3.0                             # Zhang, Hu & Adams' eta
 
 
 def tables():
     """(gas, liquid) phase tables without and with the liquid's limiter."""
     return phase_table([GAS, LIQ]), phase_table([GAS, dict(LIQ, dissipation_limiter=LIM)])
-
-
-def sw(mus=False, walls=False, ren=False):
-    return Switches(gravity=0, walls=int(walls), interface=1, muscl=int(mus),
-                    renormalization=int(ren), same_variant=same_phase_variant(mus, 1, ACOUSTIC,
-                                                                               False),
-                    riemann=ACOUSTIC)
-
-
-def pack(x, omega, m, u):
-    return np.vstack([x, omega[None], m[None], m * u])
 
 
 def test_table_has_the_limiter_only_when_given():
@@ -115,15 +101,7 @@ def test_liquid_at_a_wall_leaving_and_approaching():
     full p + rho c u of the plain solver, bit for bit (the wall's
     impermeability: a limited term lets a particle in tension through it)."""
     off, on = tables()
-    walls = np.array([[[0.0], [1.0], [0.0]]])      # point, inward normal, wall velocity
-    x = np.array([[0.06]])
-    phase = np.array([1], np.int64)
-    omega = np.array([0.1])
-
-    def dq(table, u):
-        y = pack(x, omega, LIQ["rho0"] * omega, np.array([[u]]))
-        return evaluate_rhs(y, phase, table, walls, np.zeros(1), ETA_H, sw(walls=True))[0][3, 0]
-
+    dq = wall_particle_dq
     rest = dq(on, 0.0)
     assert rest > 0.0 and dq(off, 1.0) < 0.0
     np.testing.assert_allclose(dq(on, 1.0), rest, rtol=1e-12)
@@ -138,26 +116,11 @@ def test_limiter_conserves_mass_and_momentum_and_is_inert_when_off():
     sum dm and sum dq vanish to round-off (1e-13 of sum |.|, as
     tests/engine/test_stage_conservation.py), the limiter changes the RHS,
     and a limiter of 0 gives bitwise the RHS without the effect."""
-    rng = np.random.default_rng(11)
-    dx = 0.1
-    g = (np.arange(16) + 0.5) * dx
-    x = np.array([a.ravel() for a in np.meshgrid(g, g, indexing="ij")])
-    x += 0.2 * dx * rng.uniform(-1, 1, x.shape)
-    n = x.shape[1]
-    phase = np.where(x[0] > 1.2, 0, 1).astype(np.int64)
-    omega = dx ** 2 * rng.uniform(0.9, 1.1, n)
-    rho = np.where(phase == 1, 1000.0, 1.2) * rng.uniform(0.999, 1.001, n)
-    y = pack(x, omega, rho * omega, rng.uniform(-5, 5, (2, n)))
+    y, phase = jittered_lattice(11, gas_beyond=1.2)
     off, on = tables()
-    args = (np.zeros((0, 3, 2)), np.zeros(2), ETA_H, sw(mus=True, ren=True))
-    dy_on = evaluate_rhs(y, phase, on, *args)[0]
-    dy_off = evaluate_rhs(y, phase, off, *args)[0]
-    for r in range(3, 6):
-        assert abs(dy_on[r].sum()) <= 1e-13 * np.abs(dy_on[r]).sum(), r
-    assert np.abs(dy_on[4:] - dy_off[4:]).max() > 1e-3 * np.abs(dy_off[4:]).max()
     inert = on.copy()
     inert[:, DLIM] = 0.0
-    assert np.array_equal(evaluate_rhs(y, phase, inert, *args)[0], dy_off)
+    assert_conserving_and_inert(y, phase, off, on, inert)
 
 
 def test_scene_key_effect_disable_refusals_and_scaling():
