@@ -26,7 +26,7 @@ from typing import Any, Callable
 
 from sphimpact.config.specs import (Bool, Choice, Num, NumList, Spec, WallRef, err, positive,
                                     rest_pressures)
-from sphimpact.physics.eos import DLIM, PMIN
+from sphimpact.physics.phase_table import DLIM, PMIN
 
 __all__ = ["Effect", "Key", "WorkArray", "Column", "EFFECTS", "EFFECT_NAMES", "SWITCH_NAMES",
            "KEY_PATHS",

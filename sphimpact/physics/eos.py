@@ -22,9 +22,9 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-# Columns of the phase table.
-RHO0, C0, GAMMA, PREF, KCOEF, PMIN, DLIM = 0, 1, 2, 3, 4, 5, 6
-N_EOS_COLUMNS = 7
+# Columns of the phase table (defined in physics/phase_table.py, numpy-free).
+from sphimpact.physics.phase_table import (C0, DLIM, GAMMA, KCOEF, N_EOS_COLUMNS,  # noqa: F401
+                                           PMIN, PREF, RHO0)
 
 
 @njit(cache=True)
