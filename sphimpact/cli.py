@@ -404,6 +404,12 @@ def _describe_scene(label: str, sc: Scene) -> list[str]:
     walls = sc.case.wall_names(d)
     if walls:
         lines.append(f"    walls     {', '.join(walls)} (wall_motion.wall names one)")
+    if sc.case.refinable:
+        from sphimpact.config.refine import boxes
+        bxs = boxes(d, sc.dim)
+        what = "; ".join(f"[{', '.join(_g(v) for v in lo)}]-[{', '.join(_g(v) for v in hi)}] m "
+                         f"at dx = {_g(n['dx'] / k)} m" for lo, hi, k in bxs)
+        lines.append(f"    refine    {what or 'none'} ([refine] boxes, docs/METHOD.md §2.8)")
     return lines
 
 

@@ -50,6 +50,9 @@ class Case:
     impact_height: str | None = None
     #: Index of the probe used for the first peak of index.csv and the reports.
     main_probe: int = 0
+    #: The kind builds its particles on one lattice and takes refinement zones
+    #: ([refine], config/refine.py; cases/setup.graded_lattice).
+    refinable: bool = False
     #: Report sections: (title, "module:function"), function(sweep, runs, figs)
     #: -> html or None (report/builder.py calls them for this kind's runs).
     report_sections: tuple[tuple[str, str], ...] = ()
@@ -138,10 +141,11 @@ class Case:
 
     def cost(self, scene) -> float:
         """Particle-steps estimate (sweeps run the most expensive first):
-        particles times t_end c_max / (cfl eta dx)."""
+        particles times t_end c_max / (cfl eta dx), dx the finest spacing."""
+        from sphimpact.config.refine import finest_spacing
         num = scene.data["numerics"]
         cmax = max(ph["c0"] for ph in scene.data["phases"].values())
-        steps = num["t_end"] * cmax / (num["cfl"] * num["eta"] * num["dx"])
+        steps = num["t_end"] * cmax / (num["cfl"] * num["eta"] * finest_spacing(scene.data))
         return float(self.particle_count(scene.data)) * steps
 
     # ------------------------------------------------------------ helpers

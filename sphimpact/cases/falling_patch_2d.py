@@ -18,6 +18,7 @@ GEOMETRY = ("tank_width", "tank_height", "patch_width", "patch_height", "drop_he
 class FallingPatch2D(Case):
     kind = "falling_patch_2d"
     dim = 2
+    refinable = True
     fixed_phases = ("gas", "liquid")
     specs = {**{f"geometry.{k}": LENGTH for k in GEOMETRY}, "geometry.symmetry": Bool()}
     impact_height = "geometry.patch_height"
@@ -64,27 +65,35 @@ class FallingPatch2D(Case):
                                          f"({what} = {length:.6g} m is not a multiple of {dx!r} m)")
         return [(k, v) for k, v in lengths.items() if k != "geometry.tank_width"]
 
+    @staticmethod
+    def lattice_box(geo):
+        """(lo, hi) of the particle lattice: the tank, or its half x >= 0."""
+        W, H = geo["tank_width"], geo["tank_height"]
+        return (0.0 if geo["symmetry"] else -0.5 * W, 0.0), (0.5 * W, H)
+
     def particle_count(self, data):
-        geo, dx = data["geometry"], data["numerics"]["dx"]
-        half = 0.5 if geo["symmetry"] else 1.0
-        return self.count(geo["tank_width"] * half, dx) * self.count(geo["tank_height"], dx)
+        from sphimpact.config.refine import boxes, graded_count
+        return graded_count(*self.lattice_box(data["geometry"]), data["numerics"]["dx"],
+                            boxes(data, self.dim))
 
     def build(self, scene):
         import numpy as np
 
-        from sphimpact.cases.setup import Probe, Setup, builder_inputs, densities, lattice, pack_state
+        from sphimpact.cases.setup import (Probe, Setup, builder_inputs, densities, pack_state,
+                                           scene_lattice)
         from sphimpact.physics.eos import PREF
         g, dx, grav, phases, table = builder_inputs(scene)
         ig, il = scene.phases.index("gas"), scene.phases.index("liquid")
         W, H = g["tank_width"], g["tank_height"]
         w, hp, z0 = g["patch_width"], g["patch_height"], g["drop_height"]
         x_lo = 0.0 if g["symmetry"] else -0.5 * W
-        x = lattice((x_lo, 0.0), (0.5 * W, H), dx)
+        # the lattice, graded in the [refine] boxes (cells split inside the patch
+        # or the gas only: its faces are coarse cell faces, check())
+        x, omega = scene_lattice(scene, *self.lattice_box(g), table)
         inside = (np.abs(x[0]) < 0.5 * w) & (x[1] > z0) & (x[1] < z0 + hp)
         phase = np.where(inside, il, ig).astype(np.int64)
         p0 = table[ig, PREF]    # gas p0 = K
         rho = densities(table, phase, np.full(x.shape[1], p0))
-        omega = np.full(x.shape[1], dx * dx)
         e0, e1 = np.array([1.0, 0.0]), np.array([0.0, 1.0])
         zero = np.zeros(2)
         walls = np.array([[[x_lo, 0.0], e0, zero],          # centre plane (symmetry) or left wall

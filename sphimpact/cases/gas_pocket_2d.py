@@ -33,6 +33,7 @@ AREA_FACTOR = {"quarter": 4.0, "none": 1.0}
 class GasPocket2D(Case):
     kind = "gas_pocket_2d"
     dim = 2
+    refinable = True
     fixed_phases = ("gas", "liquid", "pocket")
     specs = {**{f"geometry.{k}": LENGTH for k in GEOMETRY},
              "geometry.symmetry": Choice("symmetry", ("quarter", "none")),
@@ -80,29 +81,34 @@ class GasPocket2D(Case):
             return ["right", "top", "symmetry_x", "symmetry_y"]
         return ["right", "top", "left", "bottom"]
 
+    @staticmethod
+    def lattice_box(geo):
+        """(lo, hi) of the particle lattice: the tank, or its quadrant x, y >= 0."""
+        lo = 0.0 if geo["symmetry"] == "quarter" else -0.5 * geo["tank_size"]
+        hi = 0.5 * geo["tank_size"]
+        return (lo, lo), (hi, hi)
+
     def particle_count(self, data):
-        geo, dx = data["geometry"], data["numerics"]["dx"]
-        side = geo["tank_size"] * (0.5 if geo["symmetry"] == "quarter" else 1.0)
-        return self.count(side, dx) ** 2
+        from sphimpact.config.refine import boxes, graded_count
+        return graded_count(*self.lattice_box(data["geometry"]), data["numerics"]["dx"],
+                            boxes(data, self.dim))
 
     def build(self, scene):
         import numpy as np
 
-        from sphimpact.cases.setup import Probe, Setup, builder_inputs, densities, lattice, pack_state
+        from sphimpact.cases.setup import (Probe, Setup, builder_inputs, densities, pack_state,
+                                           scene_lattice)
         from sphimpact.physics.eos import PREF
         g, dx, grav, phases, table = builder_inputs(scene)
         ig, il, ip = (scene.phases.index(n) for n in ("gas", "liquid", "pocket"))
-        R0, S0, L = g["pocket_radius"], g["liquid_radius"], g["tank_size"]
-        quarter = g["symmetry"] == "quarter"
-        lo = 0.0 if quarter else -0.5 * L
-        hi = 0.5 * L
-        x = lattice((lo, lo), (hi, hi), dx)
+        R0, S0 = g["pocket_radius"], g["liquid_radius"]
+        (lo, _), (hi, _) = self.lattice_box(g)
+        x, omega = scene_lattice(scene, *self.lattice_box(g), table)   # [refine] boxes
         r = np.hypot(x[0], x[1])
         phase = np.where(r < R0, ip, np.where(r < S0, il, ig)).astype(np.int64)
         p0 = table[ig, PREF]      # the tank gas' p0 = K
         p = np.where(phase == ip, scene.data["pocket"]["pressure"], p0)
         rho = densities(table, phase, p)
-        omega = np.full(x.shape[1], dx * dx)
         e0, e1, zero = np.array([1.0, 0.0]), np.array([0.0, 1.0]), np.zeros(2)
         walls = [[[hi, 0.0], -e0, zero], [[0.0, hi], -e1, zero],       # tank sides x, y = L/2
                  [[lo, 0.0], e0, zero], [[0.0, lo], e1, zero]]         # symmetry planes or sides

@@ -13,7 +13,7 @@ from sphimpact.physics.eos import C0, GAMMA, PREF, RHO0, eos_density, phase_tabl
 from sphimpact.config.specs import rest_pressures
 
 __all__ = ["Probe", "Setup", "resolved_phases", "builder_inputs", "pack_state", "densities",
-           "lattice", "hydrostatic_pressure", "phase_table"]
+           "lattice", "graded_lattice", "scene_lattice", "relax_jumps", "hydrostatic_pressure", "phase_table"]
 
 
 @dataclass
@@ -110,6 +110,168 @@ def lattice(lo, hi, dx):
     gy = lo[1] + (np.arange(ny) + 0.5) * dx
     X, Y = np.meshgrid(gx, gy, indexing="ij")
     return np.vstack((X.ravel(), Y.ravel()))
+
+
+def graded_lattice(lo, hi, dx, boxes):
+    """Cell centres and volumes of the box [lo, hi] (d components) on a dx
+    lattice whose cells inside refinement boxes are split k^d times
+    (config/refine.py: boxes = [(lo, hi, k)], cell_range decides which cells).
+    Returns (x (d, n), omega (n,)): the coarse cells that are not split in
+    lattice order (C order over the axes), then the split ones; the volumes
+    sum to the box's measure (to round-off) and every split cell keeps its
+    coarse cell's extent, so region boundaries on coarse cell faces stay
+    exact. Without boxes: the plain lattice (as ``lattice`` in 2D)."""
+    from sphimpact.config.refine import cell_range
+    lo = np.asarray(lo, dtype=float)
+    hi = np.asarray(hi, dtype=float)
+    d = len(lo)
+    shape = tuple(int(round((hi[a] - lo[a]) / dx)) for a in range(d))
+    k = np.ones(shape, dtype=np.int64)
+    for blo, bhi, kb in boxes:
+        sl = tuple(slice(*cell_range(lo[a], dx, shape[a], blo[a], bhi[a])) for a in range(d))
+        k[sl] = np.maximum(k[sl], kb)
+    idx = np.indices(shape).reshape(d, -1)          # C order, as np.meshgrid(indexing="ij")
+    kf = k.ravel()
+    xs, oms = [], []
+    plain = kf == 1
+    xs.append(lo[:, None] + (idx[:, plain] + 0.5) * dx)
+    oms.append(np.full(int(plain.sum()), dx ** d))
+    for kb in np.unique(kf[~plain]):
+        sel = idx[:, kf == kb]                       # coarse cells split kb^d times
+        sub = (np.indices((int(kb),) * d).reshape(d, -1) + 0.5) * (dx / kb)
+        corner = lo[:, None] + sel * dx
+        xs.append((corner[:, :, None] + sub[:, None, :]).reshape(d, -1))
+        oms.append(np.full(xs[-1].shape[1], (dx / kb) ** d))
+    return np.hstack(xs), np.concatenate(oms)
+
+
+def scene_lattice(scene, lo, hi, table):
+    """The particles of a refinable kind (Case.refinable): the lattice of
+    [lo, hi] at numerics.dx, graded in the scene's [refine] boxes
+    (graded_lattice) and packed at its jumps (relax_jumps, unless
+    refine.packing = false); the momentum fluxes take the pressure relative
+    to refine.background_pressure (column PBG of ``table``, set in place;
+    docs/METHOD.md §2.8). Returns (x (d, n), omega (n,))."""
+    from sphimpact.config.refine import background_pressure, boxes, packing
+    from sphimpact.physics.eos import PBG
+    num = scene.data["numerics"]
+    bxs = boxes(scene.data, len(lo))
+    x, omega = graded_lattice(lo, hi, num["dx"], bxs)
+    table[:, PBG] = background_pressure(scene.data)
+    if bxs:
+        if packing(scene.data):
+            x = relax_jumps(x, omega, num["eta"], lo, hi, num["renormalization"])[0]
+    return x, omega
+
+
+def relax_jumps(x, omega, eta, lo, hi, renormalised=True, tol=1e-6, max_iter=500,
+                beta=0.3, layers=6.0, max_shift=0.25):
+    """Positions of a graded lattice moved near its resolution jumps until a
+    uniform pressure exerts no force on any particle (docs/METHOD.md §2.8).
+
+    At a uniform pressure p the pair terms of the scheme push particle i with
+    -2 p omega_i Gamma_i, Gamma_i = sum_j omega_j A_ij, A_ij the pair vector
+    (physics/renormalisation.py: 1/2 (B_i + B_j) grad_i W_ij, or grad_i W_ij
+    without renormalisation; h_ij the mean of the pair). On a uniform lattice
+    Gamma vanishes by symmetry; at a jump of spacing it does not (at a 2:1
+    jump in 1D, |h Gamma| = 0.14: a gas at rest at 1 bar starts moving at
+    metres per second). The particles within ``layers`` kernel supports of
+    a jump are moved down Gamma, x_i <- x_i - beta h_i^2 Gamma_i (the particle-
+    shifting step, Lind et al. 2012, used as a packing iteration as in
+    Colagrossi et al. 2012), until max |h_i Gamma_i| < tol, max_iter, or a
+    particle would move more than ``max_shift`` of its spacing (beyond ~1/4
+    the 2D square lattice wanders off instead of settling: the best iterate
+    is kept);
+    volumes, masses and every other particle stay as built. The faces of
+    [lo, hi] are mirrors (the walls' ghost particles, physics/walls.py, do
+    the same in the run). Returns (x, residual max |h Gamma| over the moved
+    particles and their neighbours, largest displacement in units of the
+    particle's spacing)."""
+    import itertools
+
+    from scipy.spatial import cKDTree
+
+    from sphimpact.physics.kernels import SUPPORT, kernel_dwdr_pairs
+    from sphimpact.physics.renormalisation import DET_MIN
+    x = np.array(x, dtype=float)
+    d, n = x.shape
+    h = eta * omega ** (1.0 / d)
+    reach = SUPPORT * float(h.max())
+    spacing = omega ** (1.0 / d)
+
+    def pairs(x, who, radius, supports=1.0):
+        """(i, source of j, x_j - x_i, grad factor f: grad_i W_ij = f (x_j - x_i))
+        for i in ``who`` and j over the particles and their mirror images with
+        r_ij < supports * 2 h_ij."""
+        # mirror images through every face within reach, and through every
+        # combination of such faces (corner and edge images, as physics/walls.py)
+        xs, src = [x], [np.arange(n)]
+        for faces in itertools.product(*[(None, lo[a], hi[a]) for a in range(d)]):
+            if all(f is None for f in faces):
+                continue
+            near = np.ones(n, bool)
+            for a, f in enumerate(faces):
+                if f is not None:
+                    near &= np.abs(x[a] - f) < reach
+            sel = np.flatnonzero(near)
+            xi = x[:, sel].copy()
+            for a, f in enumerate(faces):
+                if f is not None:
+                    xi[a] = 2.0 * f - xi[a]
+            xs.append(xi)
+            src.append(sel)
+        xa, sa = np.hstack(xs), np.concatenate(src)
+        q = cKDTree(xa.T).query_ball_point(x[:, who].T, radius)
+        i = np.repeat(who, [len(v) for v in q])
+        k = np.concatenate(q).astype(np.int64)
+        dv = xa[:, k] - x[:, i]
+        r = np.sqrt((dv ** 2).sum(0))
+        j = sa[k]
+        hij = 0.5 * (h[i] + h[j])
+        ok = (r > 0.0) & (r < supports * SUPPORT * hij)
+        i, j, dv, r, hij = i[ok], j[ok], dv[:, ok], r[ok], hij[ok]
+        return i, j, dv, kernel_dwdr_pairs(r, hij, d) / r
+
+    # the particles near a jump: one of another volume within `layers` supports
+    i, j, dv, _ = pairs(x, np.arange(n), layers * reach, layers)
+    other = np.abs(omega[j] / omega[i] - 1.0) > 1e-9
+    mov = np.unique(i[other])
+    if len(mov) == 0:
+        return x, 0.0, 0.0
+    # their neighbours (whose Gamma changes as they move), and theirs (B)
+    ring = np.unique(np.concatenate([mov, pairs(x, mov, reach)[1]]))
+    ring2 = np.unique(np.concatenate([ring, pairs(x, ring, reach)[1]]))
+    x0 = x.copy()
+    best, res = x.copy(), np.inf
+    for _ in range(max_iter):
+        i, j, dv, f = pairs(x, ring2 if renormalised else ring, reach)
+        if renormalised:
+            mm = np.zeros((n, d, d))
+            for a in range(d):
+                for b in range(d):
+                    mm[:, a, b] = np.bincount(i, omega[j] * f * dv[a] * dv[b], minlength=n)
+            # inverted as physics/renormalisation.invert_moments: B = I where det M <= DET_MIN
+            bm = np.broadcast_to(np.eye(d), (n, d, d)).copy()
+            good = ring2[np.linalg.det(mm[ring2]) > DET_MIN]
+            bm[good] = np.linalg.inv(mm[good])
+            avec = 0.5 * np.einsum("kab,bk->ak", bm[i] + bm[j], dv * f)
+        else:
+            avec = dv * f
+        g = np.zeros((d, n))
+        for a in range(d):
+            g[a] = np.bincount(i, omega[j] * avec[a], minlength=n)
+        r_now = float(np.max(h[ring] * np.sqrt((g[:, ring] ** 2).sum(0))))
+        shift = np.sqrt(((x - x0) ** 2).sum(0)) / spacing
+        if shift.max() > max_shift:
+            break                       # the packing wanders off the lattice: keep the best
+        if r_now < res:
+            best, res = x.copy(), r_now
+        if r_now < tol:
+            break
+        x[:, mov] -= beta * h[mov] ** 2 * g[:, mov]
+    x = best
+    shift = float(np.max(np.sqrt(((x - x0) ** 2).sum(0)) / spacing))
+    return x, res, shift
 
 
 def hydrostatic_pressure(z, phase, table, grav, top, p_top):

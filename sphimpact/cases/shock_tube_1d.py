@@ -13,6 +13,7 @@ SIDES = ("left", "right")
 class ShockTube1D(Case):
     kind = "shock_tube_1d"
     dim = 1
+    refinable = True
     specs = {
         **{f"{side}.phase": PhaseRef() for side in SIDES},
         **{f"{side}.p": positive("absolute pressure", "Pa") for side in SIDES},
@@ -58,15 +59,19 @@ class ShockTube1D(Case):
                 f"u = {g(data[side]['u'])} m/s" for side in SIDES]
 
     def particle_count(self, data):
-        return self.count(data["geometry"]["length"], data["numerics"]["dx"])
+        from sphimpact.config.refine import boxes, graded_count
+        return graded_count((0.0,), (data["geometry"]["length"],), data["numerics"]["dx"],
+                            boxes(data, self.dim))
 
     def build(self, scene):
         import numpy as np
 
-        from sphimpact.cases.setup import Probe, Setup, builder_inputs, densities, pack_state
+        from sphimpact.cases.setup import (Probe, Setup, builder_inputs, densities, pack_state,
+                                           scene_lattice)
         g, dx, _, phases, table = builder_inputs(scene)
-        n = int(round(g["length"] / dx))
-        x = (np.arange(n) + 0.5) * dx
+        xs, omega = scene_lattice(scene, (0.0,), (g["length"],), table)   # [refine] boxes
+        x = xs[0]
+        n = len(x)
         left = x < g["interface"]
         phase = np.empty(n, np.int64)
         p = np.empty(n)
@@ -77,7 +82,6 @@ class ShockTube1D(Case):
             p[sel] = st["p"]
             u[sel] = st["u"]
         rho = densities(table, phase, p)
-        omega = np.full(n, dx)
         length = g["length"]
         walls = (np.array([[[0.0], [1.0], [0.0]], [[length], [-1.0], [0.0]]])
                  if g["walls"] else np.zeros((0, 3, 1)))

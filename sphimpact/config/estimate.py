@@ -25,6 +25,7 @@ import os
 from dataclasses import dataclass
 from pathlib import Path
 
+from sphimpact.config.refine import finest_spacing
 from sphimpact.config.specs import err
 
 __all__ = ["Estimate", "estimate", "check_resources", "available_memory", "record_rate",
@@ -161,7 +162,7 @@ def estimate(scene, threads: int = 1) -> Estimate:
     n = int(scene.case.particle_count(data))
     in_use = [data["phases"][p] for p in scene.phases]
     c_max = max(ph["c0"] for ph in in_use)
-    h = num["eta"] * num["dx"]
+    h = num["eta"] * finest_spacing(data)     # the step is set by the smallest h
     gravity_dt = False
     with _no_overflow():
         dt = num["cfl"] * h / c_max

@@ -36,6 +36,7 @@ from typing import Any, Iterable, Mapping
 from sphimpact.cases import CASE_DIR, get_case, kinds
 from sphimpact.config.specs import (LENGTH, Choice, Name, NameList, Num, PhaseRef, SameTypeAs,
                                     Spec, err, fmt, got, positive, suggest)
+from sphimpact.config.refine import check_refine, refine_keys
 from sphimpact.config.toml import to_toml
 from sphimpact.errors import InputError
 from sphimpact.physics.effects import EFFECT_NAMES, EFFECTS, effect_keys
@@ -133,6 +134,8 @@ def _spec(kind: str, field: str) -> Spec | None:
     keys = effect_keys()
     if field in keys:
         return keys[field].spec
+    if field.startswith("refine.") and case.refinable:
+        return refine_keys(case.dim).get(field)
     return _SPECS.get(field)
 
 
@@ -185,11 +188,14 @@ def _raw_builtin(name: str) -> tuple[dict, str]:
 KINDS = kinds()
 
 
-def _optional_keys(base: dict) -> dict[str, list[str]]:
+def _optional_keys(kind: str, base: dict) -> dict[str, list[str]]:
     """Effect keys missing from a kind's built-in scene, per table (in
-    registry order): valid there, kept only when given."""
+    registry order), and the [refine] keys of a refinable kind
+    (config/refine.py): valid there, kept only when given."""
     out: dict[str, list[str]] = {}
-    for path in effect_keys():
+    case = get_case(kind)
+    paths = list(effect_keys()) + (list(refine_keys(case.dim)) if case.refinable else [])
+    for path in paths:
         t, k = path.split(".", 1)
         if k not in base.get(t, {}):
             out.setdefault(t, []).append(k)
@@ -548,9 +554,13 @@ def _unknown_key(field: str, key: str, table: str, known: Iterable[str], layout:
 def _validate(kind: str, data: dict, base: dict) -> dict:
     """Check ``data`` (merged, overridden) against the layout of ``base`` and the
     optional effect keys; return the canonical resolved dict."""
-    optional = _optional_keys(base)
+    optional = _optional_keys(kind, base)
     tables = list(base) + [t for t in optional if t not in base]   # canonical table order
     for t, v in data.items():
+        if t == "refine" and t not in tables:
+            refinable = ", ".join(k for k in KINDS if get_case(k).refinable)
+            raise err("refine", f"kind {kind!r} does not build its particles on one lattice, so "
+                                f"it takes no refinement zones; kinds that do: {refinable}")
         if t not in tables:
             kind_note = f" for kind {kind!r}" if any(t in _raw_builtin(k)[0] for k in KINDS) else ""
             if not isinstance(v, dict):
@@ -688,6 +698,7 @@ def _cross_checks(kind: str, d: dict) -> None:
                                      f"particles in the smallest segment ({seg_name} = {seg:.6g} m), "
                                      f"so dx <= {limit:.10g} m (got {num['dx']!r})")
 
+    check_refine(d, case.dim, kind)
     for eff in EFFECTS:
         if eff.check is not None:
             eff.check(case, d)

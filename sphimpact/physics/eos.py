@@ -24,7 +24,7 @@ from numba import njit
 
 # Columns of the phase table (defined in physics/phase_table.py, numpy-free).
 from sphimpact.physics.phase_table import (C0, DLIM, GAMMA, KCOEF, N_EOS_COLUMNS,  # noqa: F401
-                                           PMIN, PREF, RHO0)
+                                           PBG, PMIN, PREF, RHO0)
 
 
 @njit(cache=True)
@@ -119,10 +119,11 @@ def cavitating_internal_energy(rho, rho0, c0, gamma, pref, pcav):
 def phase_table(phases: list[dict]) -> np.ndarray:
     """Build the (n_phase, N_EOS_COLUMNS) table from resolved phase dicts
     (keys rho0, c0, gamma and p_ref; p_ref = K for a perfect gas; optional
-    p_cavitation, else -inf; optional dissipation_limiter, else 0)."""
+    p_cavitation, else -inf; optional dissipation_limiter, else 0; the
+    background pressure PBG 0: set by a builder with refinement zones)."""
     table = np.zeros((len(phases), N_EOS_COLUMNS))
     for k, ph in enumerate(phases):
         kcoef = ph["rho0"] * ph["c0"] ** 2 / ph["gamma"]
         table[k] = (ph["rho0"], ph["c0"], ph["gamma"], ph["p_ref"], kcoef,
-                    ph.get("p_cavitation", -np.inf), ph.get("dissipation_limiter", 0.0))
+                    ph.get("p_cavitation", -np.inf), ph.get("dissipation_limiter", 0.0), 0.0)
     return table

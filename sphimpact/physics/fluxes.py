@@ -38,7 +38,7 @@ from numba import njit
 
 from sphimpact.jit import variant
 
-from sphimpact.physics.eos import RHO0, C0, GAMMA, PMIN, PREF, DLIM, eos_density_sound
+from sphimpact.physics.eos import RHO0, C0, GAMMA, PBG, PMIN, PREF, DLIM, eos_density_sound
 from sphimpact.physics.muscl import MINMOD, minmod, van_leer
 from sphimpact.physics.riemann import (acoustic_sample_lim, acoustic_star_lim, exact_sample,
                                        exact_star)
@@ -192,8 +192,10 @@ def same_phase_loop(muscl: bool, limiter: int, riemann: int, hydrostatic: bool):
                 fm = 2.0 * w * rE * rel
                 dm[i] -= fm
                 dm[j] += fm
+                # [refinement] the momentum flux of p - p_b (0 without refinement zones)
+                pq = pE - eos[phasee[i], PBG]
                 for a in range(d):
-                    fq = 2.0 * w * (rE * uE[a] * rel + pE * av[a, k])
+                    fq = 2.0 * w * (rE * uE[a] * rel + pq * av[a, k])
                     dq[a, i] -= fq
                     dq[a, j] += fq
                 domega[i] += w * dv
@@ -267,8 +269,9 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool, force: bool = Fals
                 for sm in range(gwalls.shape[1]):
                     if gwalls[j, sm] == frow:
                         on = True
+            pq = ps - eos[phasee[i], PBG]   # [refinement] p - p_b (METHOD §2.8)
             for a in range(d):
-                fq = 2.0 * w * ps * av[a, k]
+                fq = 2.0 * w * pq * av[a, k]
                 dq[a, i] -= fq
                 if not wall:
                     dq[a, j] += fq

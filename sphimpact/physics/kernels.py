@@ -7,8 +7,10 @@
 ``kernel_dwdr`` returns -dW/dr >= 0, so that grad_i W_ij = F_ij e_ij with
 e_ij = (x_j - x_i)/r_ij the unit vector from i to j.
 """
-from numba import njit
 import math
+
+import numpy as np
+from numba import njit
 
 SUPPORT = 2.0  # kernel support radius in units of h
 
@@ -38,3 +40,13 @@ def kernel_dwdr(r, h, d):
     if d == 2:
         return 35.0 / (4.0 * math.pi * h * h * h) * q * t * t * t
     return 105.0 / (16.0 * math.pi * h ** 4) * q * t * t * t
+
+
+@njit(cache=True)
+def kernel_dwdr_pairs(r, h, d):
+    """-dW/dr of each pair, r and h arrays of one length (setup code: the
+    packing of cases/setup.relax_jumps)."""
+    out = np.empty(r.shape[0])
+    for k in range(r.shape[0]):
+        out[k] = kernel_dwdr(r[k], h[k], d)
+    return out

@@ -92,7 +92,11 @@ _GENERIC_SCALED = {"numerics.dx": "length", "numerics.t_end": "time",
                    "structure.thickness": "length", "structure.youngs_modulus": "pressure",
                    "panel.bottom": "length", "panel.top": "length",
                    "panel.thickness": "length", "panel.youngs_modulus": "pressure",
-                   "panel.back_pressure": "pressure"}
+                   "panel.back_pressure": "pressure",
+                   # refinement zones (config/refine.py): spacings and box corners
+                   **{f"refine.{k}": "length" for k in ("dx", "x_lo", "x_hi", "y_lo", "y_hi",
+                                                        "z_lo", "z_hi")},
+                   "refine.background_pressure": "pressure"}
 
 
 def _quantity_of(scene: Scene, path: tuple) -> str | None:

@@ -170,6 +170,16 @@ def test_cavitation_floor_through_the_first_expansion(tmp_path):
     assert abs(s["R_max_error"]) < 0.08 and abs(s["p_pocket_min_error"]) < 0.2
 
 
+def _assert_cycle_closer_to_the_model(s, plain):
+    """A remedy's cycle against the plain run's (the fixture `cycle`): the
+    amplitude errors at most half, within 2 % (R_max) and 6 % (pocket pressure
+    there) of the model, the period within 1 %."""
+    assert abs(s["R_max_error"]) < 0.5 * abs(plain["R_max_error"])
+    assert abs(s["p_pocket_min_error"]) < 0.5 * abs(plain["p_pocket_min_error"])
+    assert abs(s["R_max_error"]) < 0.02 and abs(s["p_pocket_min_error"]) < 0.06
+    assert abs(s["period_error"]) < 0.01
+
+
 def test_low_dissipation_liquid_damps_the_cycle_less(cycle, tmp_path):
     """The same cycle (2 p0, dx = 0.25 m, 0.6 s) with the liquid's dissipation
     limiter (eta = 3, Zhang, Hu & Adams 2017; docs/METHOD.md §2.3): the
@@ -190,14 +200,39 @@ def test_low_dissipation_liquid_damps_the_cycle_less(cycle, tmp_path):
                                               "phases.liquid.dissipation_limiter=3.0"])
     ds = read_run(write_run(simulate(sc), tmp_path / "ld.nc"))
     assert "low_dissipation" in ds.attrs["effects"].split(",")
-    s = sc.case.summary(ds, sc)
-    assert abs(s["R_max_error"]) < 0.5 * abs(plain["R_max_error"])
-    assert abs(s["p_pocket_min_error"]) < 0.5 * abs(plain["p_pocket_min_error"])
-    assert abs(s["R_max_error"]) < 0.02 and abs(s["p_pocket_min_error"]) < 0.06
-    assert abs(s["period_error"]) < 0.01
+    _assert_cycle_closer_to_the_model(sc.case.summary(ds, sc), plain)
     E = ds["kinetic_energy"].values + ds["internal_energy"].values
     assert np.max(np.diff(E)) <= 1e-12 * abs(E[0])
     m = ds["phase_mass"].values
     assert np.max(np.abs(m / m[:, :1] - 1)) < 1e-12
     assert np.nanmax(ds["void_particles"].values) == 0
     assert np.nanmin(ds["filling_min"].values) > 0.9
+
+
+def test_refined_box_around_the_pocket(cycle, tmp_path):
+    """The same cycle with the pocket and the liquid next to it in a refinement
+    box (docs/METHOD.md §2.8): [0, 2.5 m]^2 at dx/2 = 0.125 m, absolute
+    pressures, packed jumps; the pocket's waves cross the 2:1 jump inside the
+    liquid. Observed: R_max -1.22 % (uniform dx -3.89 %, uniform dx/2 over
+    three cycles as METHOD §2.8), pocket pressure there +3.5 % (+11.7 %),
+    period -0.05 %; 1,900 particles instead of 1,600 (6,400 uniform at dx/2).
+    Asserted: the amplitude errors at most half the uniform run's and within
+    2 % and 6 % of the model (margin ~1.6x), the period within 1 %, mass to
+    round-off, no void-flagged particle. Not "energy never rises": the jump
+    creates energy while the first waves cross it (observed: the sum of the
+    steps' rises 1.07 kJ/m = 1.5 % of E0 in this cycle, METHOD §2.8);
+    asserted below 2.5 %."""
+    sc0, ds0 = cycle
+    plain = sc0.case.summary(ds0, sc0)
+    sc = load_scene("gas_pocket_2d", COARSE + [
+        "numerics.t_end=0.6", "output.snapshot_every=0.3", "refine.dx=[0.125]",
+        "refine.x_lo=[0.0]", "refine.x_hi=[2.5]", "refine.y_lo=[0.0]", "refine.y_hi=[2.5]"])
+    ds = read_run(write_run(simulate(sc), tmp_path / "refined.nc"))
+    assert ds.sizes["particle"] == 1600 + 100 * 3
+    _assert_cycle_closer_to_the_model(sc.case.summary(ds, sc), plain)
+    E = ds["kinetic_energy"].values + ds["internal_energy"].values
+    rises = np.diff(E)
+    assert rises[rises > 0].sum() < 0.025 * abs(E[0])
+    m = ds["phase_mass"].values
+    assert np.max(np.abs(m / m[:, :1] - 1)) < 1e-12
+    assert np.nanmax(ds["void_particles"].values) == 0
