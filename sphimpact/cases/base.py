@@ -89,7 +89,17 @@ class Case:
         raise NotImplementedError
 
     def particle_count(self, data: dict) -> int:
-        """Particles of the scene, computed from its keys (no particle is made)."""
+        """Particles of the scene, computed from its keys (no particle is made):
+        for a refinable kind, its graded lattice (config/refine.graded_count)."""
+        if not self.refinable:
+            raise NotImplementedError
+        from sphimpact.config.refine import boxes, graded_count
+        return graded_count(*self.lattice_box(data["geometry"]), data["numerics"]["dx"],
+                            boxes(data, self.dim))
+
+    @staticmethod
+    def lattice_box(geo: dict) -> tuple[tuple, tuple]:
+        """(lo, hi) of the particle lattice of a refinable kind, from [geometry]."""
         raise NotImplementedError
 
     # ------------------------------------------------------------ workflow

@@ -71,11 +71,6 @@ class FallingPatch2D(Case):
         W, H = geo["tank_width"], geo["tank_height"]
         return (0.0 if geo["symmetry"] else -0.5 * W, 0.0), (0.5 * W, H)
 
-    def particle_count(self, data):
-        from sphimpact.config.refine import boxes, graded_count
-        return graded_count(*self.lattice_box(data["geometry"]), data["numerics"]["dx"],
-                            boxes(data, self.dim))
-
     def build(self, scene):
         import numpy as np
 

@@ -88,11 +88,6 @@ class GasPocket2D(Case):
         hi = 0.5 * geo["tank_size"]
         return (lo, lo), (hi, hi)
 
-    def particle_count(self, data):
-        from sphimpact.config.refine import boxes, graded_count
-        return graded_count(*self.lattice_box(data["geometry"]), data["numerics"]["dx"],
-                            boxes(data, self.dim))
-
     def build(self, scene):
         import numpy as np
 
@@ -102,8 +97,8 @@ class GasPocket2D(Case):
         g, dx, grav, phases, table = builder_inputs(scene)
         ig, il, ip = (scene.phases.index(n) for n in ("gas", "liquid", "pocket"))
         R0, S0 = g["pocket_radius"], g["liquid_radius"]
-        (lo, _), (hi, _) = self.lattice_box(g)
-        x, omega = scene_lattice(scene, *self.lattice_box(g), table)   # [refine] boxes
+        (lo, _), (hi, _) = box = self.lattice_box(g)
+        x, omega = scene_lattice(scene, *box, table)   # [refine] boxes
         r = np.hypot(x[0], x[1])
         phase = np.where(r < R0, ip, np.where(r < S0, il, ig)).astype(np.int64)
         p0 = table[ig, PREF]      # the tank gas' p0 = K

@@ -104,12 +104,7 @@ def densities(table, phase, p):
 
 def lattice(lo, hi, dx):
     """Cell centres of a rectangle [lo, hi] (2 components) on a dx lattice."""
-    nx = int(round((hi[0] - lo[0]) / dx))
-    ny = int(round((hi[1] - lo[1]) / dx))
-    gx = lo[0] + (np.arange(nx) + 0.5) * dx
-    gy = lo[1] + (np.arange(ny) + 0.5) * dx
-    X, Y = np.meshgrid(gx, gy, indexing="ij")
-    return np.vstack((X.ravel(), Y.ravel()))
+    return graded_lattice(lo, hi, dx, [])[0]
 
 
 def graded_lattice(lo, hi, dx, boxes):

@@ -58,10 +58,10 @@ class ShockTube1D(Case):
         return [f"    {side:<9} {data[side]['phase']}, p = {g(data[side]['p'])} Pa, "
                 f"u = {g(data[side]['u'])} m/s" for side in SIDES]
 
-    def particle_count(self, data):
-        from sphimpact.config.refine import boxes, graded_count
-        return graded_count((0.0,), (data["geometry"]["length"],), data["numerics"]["dx"],
-                            boxes(data, self.dim))
+    @staticmethod
+    def lattice_box(geo):
+        """(lo, hi) of the particle lattice: the tube."""
+        return (0.0,), (geo["length"],)
 
     def build(self, scene):
         import numpy as np
@@ -69,7 +69,7 @@ class ShockTube1D(Case):
         from sphimpact.cases.setup import (Probe, Setup, builder_inputs, densities, pack_state,
                                            scene_lattice)
         g, dx, _, phases, table = builder_inputs(scene)
-        xs, omega = scene_lattice(scene, (0.0,), (g["length"],), table)   # [refine] boxes
+        xs, omega = scene_lattice(scene, *self.lattice_box(g), table)   # [refine] boxes
         x = xs[0]
         n = len(x)
         left = x < g["interface"]
