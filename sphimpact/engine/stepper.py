@@ -94,7 +94,7 @@ from sphimpact.physics.effects import SWITCH_NAMES, effect_index, key_index
 from sphimpact.physics.fluxes import ACOUSTIC
 from sphimpact.physics.gravity import body_force, time_step_limit
 from sphimpact.physics.kernels import SUPPORT
-from sphimpact.physics.muscl import apply_correction, same_phase_sums_fluid, same_phase_sums_wall
+from sphimpact.physics.muscl import VANLEER, apply_correction, same_phase_sums_fluid, same_phase_sums_wall
 from sphimpact.physics.renormalisation import (invert_moments, moments_fluid, moments_wall,
                                                pair_vectors_fluid, pair_vectors_plain_range,
                                                pair_vectors_wall)
@@ -168,6 +168,10 @@ def stepper(sw: Switches):
     SPRING = int(sw.spring_wall)
     STRUCT = int(sw.structure)
     PANEL = int(sw.wall_panel)
+    WALL_MUSCL = int(sw.wall_muscl)
+    # its wall loop (fluxes.wall_muscl): gravity, and the limiter of the same-phase loop
+    WMV = F.wall_muscl_variant(GRAVITY, int(sw.same_variant) >= F.same_phase_variant(
+        True, VANLEER, 0, False))
     SAME = int(sw.same_variant)
     RIEMANN = int(sw.riemann)
 
@@ -448,19 +452,19 @@ def stepper(sw: Switches):
                     if GRAVITY and RIEMANN == ACOUSTIC:
                         F.iface_ac_g(k_w, k_m, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                      phase, omega, rho, u, p, c, v0, phase, eos, par.gvec,
-                                     domega, dq, nl.g_walls, -1, n_own, par.spring.force, dtag)
+                                     domega, dq, nl.g_walls, -1, n_own, par.spring.force, ws.grad, nl.g_src, walls, dtag)
                     elif GRAVITY:
                         F.iface_ex_g(k_w, k_m, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                      phase, omega, rho, u, p, c, v0, phase, eos, par.gvec,
-                                     domega, dq, nl.g_walls, -1, n_own, par.spring.force, dtag)
+                                     domega, dq, nl.g_walls, -1, n_own, par.spring.force, ws.grad, nl.g_src, walls, dtag)
                     elif RIEMANN == ACOUSTIC:
                         F.iface_ac(k_w, k_m, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                    phase, omega, rho, u, p, c, v0, phase, eos, par.gvec,
-                                   domega, dq, nl.g_walls, -1, n_own, par.spring.force, dtag)
+                                   domega, dq, nl.g_walls, -1, n_own, par.spring.force, ws.grad, nl.g_src, walls, dtag)
                     else:
                         F.iface_ex(k_w, k_m, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                    phase, omega, rho, u, p, c, v0, phase, eos, par.gvec,
-                                   domega, dq, nl.g_walls, -1, n_own, par.spring.force, dtag)
+                                   domega, dq, nl.g_walls, -1, n_own, par.spring.force, ws.grad, nl.g_src, walls, dtag)
                 if WALLS and SPRING:
                     # [spring_wall] the wall loop also sums the fluid's force on the wall
                     fsum = par.spring.force
@@ -469,12 +473,12 @@ def stepper(sw: Switches):
                         F.wall_ac_g_f(k_s, k_w, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                       phase, nl.g_omega, nl.g_rho, nl.g_u, nl.g_p, nl.g_c,
                                       nl.g_v0, nl.g_phase, eos, par.gvec, domega, dq, nl.g_walls,
-                                      par.spring.row[0], n_own, fsum, dtag)
+                                      par.spring.row[0], n_own, fsum, ws.grad, nl.g_src, walls, dtag)
                     else:
                         F.wall_ac_f(k_s, k_w, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                     phase, nl.g_omega, nl.g_rho, nl.g_u, nl.g_p, nl.g_c,
                                     nl.g_v0, nl.g_phase, eos, par.gvec, domega, dq, nl.g_walls,
-                                    par.spring.row[0], n_own, fsum, dtag)
+                                    par.spring.row[0], n_own, fsum, ws.grad, nl.g_src, walls, dtag)
                 elif WALLS and PANEL:
                     # [wall_panel] the wall loop also sums the fluid's force per ghost
                     fg = np.zeros((d, nl.g_src.shape[0]))
@@ -482,24 +486,30 @@ def stepper(sw: Switches):
                         F.wall_ac_g_fg(k_s, k_w, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                        phase, nl.g_omega, nl.g_rho, nl.g_u, nl.g_p, nl.g_c,
                                        nl.g_v0, nl.g_phase, eos, par.gvec, domega, dq,
-                                       nl.g_walls, -1, n_own, fg, dtag)
+                                       nl.g_walls, -1, n_own, fg, ws.grad, nl.g_src, walls, dtag)
                     else:
                         F.wall_ac_fg(k_s, k_w, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                      phase, nl.g_omega, nl.g_rho, nl.g_u, nl.g_p, nl.g_c,
                                      nl.g_v0, nl.g_phase, eos, par.gvec, domega, dq, nl.g_walls,
-                                     -1, n_own, fg, dtag)
+                                     -1, n_own, fg, ws.grad, nl.g_src, walls, dtag)
                     panel_loads(par.panel, ysp, nl, x, walls, fg)
+                elif WALLS and WALL_MUSCL:
+                    # [wall_muscl] MUSCL states on the same-phase ghost pairs
+                    F.wall_muscl(WMV, k_s, k_w, pi, pj, rr, ee, av, omega, rho, u, p, c, v0, phase,
+                                 nl.g_omega, nl.g_rho, nl.g_u, nl.g_p, nl.g_c, nl.g_v0,
+                                 nl.g_phase, eos, par.gvec, domega, dq, nl.g_walls, -1, n_own,
+                                 par.spring.force, ws.grad, nl.g_src, walls, dtag)
                 elif WALLS:
                     if GRAVITY:
                         F.wall_ac_g(k_s, k_w, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                     phase, nl.g_omega, nl.g_rho, nl.g_u, nl.g_p, nl.g_c,
                                     nl.g_v0, nl.g_phase, eos, par.gvec, domega, dq, nl.g_walls,
-                                    -1, n_own, par.spring.force, dtag)
+                                    -1, n_own, par.spring.force, ws.grad, nl.g_src, walls, dtag)
                     else:
                         F.wall_ac(k_s, k_w, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                   phase, nl.g_omega, nl.g_rho, nl.g_u, nl.g_p, nl.g_c,
                                   nl.g_v0, nl.g_phase, eos, par.gvec, domega, dq, nl.g_walls,
-                                  -1, n_own, par.spring.force, dtag)
+                                  -1, n_own, par.spring.force, ws.grad, nl.g_src, walls, dtag)
                 if STRUCT:
                     # [structure] the boundary-particle pairs of the owned particles
                     npairs += structure_pairs(par.structure, x, omega, rho, u, p, c, h, v0,

@@ -220,6 +220,20 @@ def _check_standoff(case, data: dict) -> None:
                                             "numerics.shifting = true, or wall_standoff = 0")
 
 
+def _check_wall_muscl(case, data: dict) -> None:
+    """MUSCL on the wall pairs needs MUSCL's gradients, and the plain wall loop."""
+    num = data.get("numerics", {})
+    if not num.get("wall_muscl", False):
+        return
+    if not num.get("muscl", True) or "muscl" in data.get("effects", {}).get("disable", []):
+        raise err("numerics.wall_muscl", "reconstructs with MUSCL's gradients: set "
+                                         "numerics.muscl = true, or wall_muscl = false")
+    if data.get("wall") or data.get("panel"):
+        raise err("numerics.wall_muscl", "is not available with a spring-mounted wall or a wall "
+                                         "panel (their wall loops are first order): set "
+                                         "wall_muscl = false")
+
+
 def _phase_gives(key: str):
     """The scene rule of a phase-table effect: a phase in use gives phases.<name>.<key>."""
     def implied(scene) -> bool:
@@ -470,6 +484,17 @@ EFFECTS: tuple[Effect, ...] = (
         check=_check_low_dissipation,
         switch=False,
         phase_column=(DLIM, 0.0),         # eta = 0: the plain acoustic solver
+    ),
+    Effect(
+        "wall_muscl",
+        "MUSCL states on the wall pairs of a phase too: the ghost's gradient is its source's "
+        "mirrored, so a wall or symmetry plane is no more dissipative than the interior "
+        "(physics/fluxes.py ghost_slopes)",
+        implied=lambda scene: (bool(key_value(scene, "numerics.wall_muscl"))
+                               and scene.case.has_walls(scene.data)),
+        keys=(Key("numerics.wall_muscl", Bool(), False),),
+        halo_supports=2,     # a wall pair reads the gradient of the ghost's source j
+        check=_check_wall_muscl,
     ),
 )
 

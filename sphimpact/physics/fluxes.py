@@ -39,7 +39,8 @@ from numba import njit
 from sphimpact.jit import variant
 
 from sphimpact.physics.eos import RHO0, C0, GAMMA, PBG, PMIN, PREF, DLIM, eos_density_sound
-from sphimpact.physics.muscl import MINMOD, minmod, van_leer
+from sphimpact.physics.muscl import MINMOD, VANLEER, minmod, van_leer
+from sphimpact.physics.walls import WALL_NORMAL
 from sphimpact.physics.riemann import (acoustic_sample_lim, acoustic_star_lim, exact_sample,
                                        exact_star)
 
@@ -207,7 +208,7 @@ def same_phase_loop(muscl: bool, limiter: int, riemann: int, hydrostatic: bool):
 
 @lru_cache(maxsize=None)
 def contact_loop(riemann: int, hydrostatic: bool, wall: bool, force: bool = False,
-                 per_ghost: bool = False):
+                 per_ghost: bool = False, limiter: int = -1):
     """Serial loop over contact pairs: two phases (Leduc et al. 2009) or a wall
     ghost. First-order states (carried to the pair midpoint along the
     hydrostatic gradient when ``hydrostatic``), contact-moving interface, no
@@ -218,24 +219,68 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool, force: bool = Fals
     fluid's force on that wall (physics/spring_wall.py). With ``per_ghost``
     instead, the reaction of every owned pair is summed per ghost into fsum
     (d, n_ghost) (the loads of an elastic wall panel, physics/wall_panel.py;
-    gwalls and frow not read). Without either, gwalls, frow, nown and fsum
-    are not read."""
+    gwalls and frow not read). Without either, frow, nown and fsum are not
+    read.
+
+    ``limiter`` >= 0 (a wall loop, [wall_muscl]; MINMOD or VANLEER): a pair
+    whose ghost mirrors a particle of i's phase takes MUSCL states at the pair
+    midpoint, as a same-phase pair does, the ghost's gradient being the
+    mirror of its source's (``ghost_slopes``): the mirrored flow seen as one
+    flow across the plane, so that a wall or symmetry plane is no more
+    dissipative than the interior (docs/METHOD.md §3.2). The fluid gradients
+    ``grad``, the ghosts' sources ``gsrc`` and the wall table ``wtab`` are
+    read only then; other-phase ghosts keep first-order states."""
 
     def loop(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee,
              omegar, rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
-             fsum, dtag):
+             fsum, grad, gsrc, wtab, dtag):
         d = dtag.ndim   # dtag: an array of ndim d, so that d is a compile-time constant
+        sl = np.empty(1 + d)    # [wall_muscl] slopes grad phi . e of the fluid side,
+        sg = np.empty(1 + d)    # of the ghost side (phi = p, u_0, .., u_{d-1})
+        wk = np.empty((2, d))   # work vectors of ghost_slopes
         for k in range(k0, k1):
             i = pi[k]
             j = pj[k]
             uln = 0.0
             urn = 0.0
-            for a in range(d):
-                uln += ue[a, i] * ee[a, k]
-                urn += ur[a, j] * ee[a, k]
+            rl = rhoe[i]
+            rrho = rhor[j]
+            cl = ce[i]
+            crr = cr[j]
             pl = pe[i]
             pr = pr_[j]
-            if hydrostatic:
+            recon = limiter >= 0 and phaser[j] == phasee[i]
+            if recon:
+                # [wall_muscl] MUSCL states of p and u at the pair midpoint (muscl.py)
+                r = rr[k]
+                ph = phasee[i]
+                ghost_slopes(k, i, gsrc[j], j, ee, grad, rhoe, gvec, gwalls, wtab, sl, sg, wk)
+                dp = pr - pl
+                if limiter == MINMOD:
+                    pl = pe[i] + 0.5 * minmod(sl[0] * r, dp)
+                    pr = pr_[j] - 0.5 * minmod(sg[0] * r, dp)
+                else:
+                    pl = pe[i] + 0.5 * van_leer(sl[0] * r, dp)
+                    pr = pr_[j] - 0.5 * van_leer(sg[0] * r, dp)
+                for a in range(d):
+                    du = ur[a, j] - ue[a, i]
+                    if limiter == MINMOD:
+                        uln += (ue[a, i] + 0.5 * minmod(sl[1 + a] * r, du)) * ee[a, k]
+                        urn += (ur[a, j] - 0.5 * minmod(sg[1 + a] * r, du)) * ee[a, k]
+                    else:
+                        uln += (ue[a, i] + 0.5 * van_leer(sl[1 + a] * r, du)) * ee[a, k]
+                        urn += (ur[a, j] - 0.5 * van_leer(sg[1 + a] * r, du)) * ee[a, k]
+                rho0 = eos[ph, RHO0]
+                c0 = eos[ph, C0]
+                kq = rho0 * c0 * c0 / eos[ph, GAMMA]
+                ig = 1.0 / eos[ph, GAMMA]
+                rl, cl = eos_density_sound(pl, rho0, c0, kq, ig, eos[ph, PREF])
+                rrho, crr = eos_density_sound(pr, rho0, c0, kq, ig, eos[ph, PREF])
+            else:
+                for a in range(d):
+                    uln += ue[a, i] * ee[a, k]
+                    urn += ur[a, j] * ee[a, k]
+            if hydrostatic and not recon:
                 ge = 0.0
                 for a in range(d):
                     ge += gvec[a] * ee[a, k]
@@ -246,8 +291,7 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool, force: bool = Fals
                 # particle leaves the wall, the full term where it approaches (the wall's
                 # impermeability; METHOD §2.3)
                 eta = eos[phasee[i], DLIM] if wall and uln < urn else 0.0
-                ps, us, _, _ = acoustic_star_lim(rhoe[i], uln, pl, ce[i], rhor[j], urn, pr, cr[j],
-                                                 eta)
+                ps, us, _, _ = acoustic_star_lim(rl, uln, pl, cl, rrho, urn, pr, crr, eta)
             else:
                 phl = phasee[i]
                 phr = phaser[j]
@@ -287,8 +331,64 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool, force: bool = Fals
                 domega[j] -= 2.0 * w * vj
 
     tag = ("wall_" if wall else "iface_") + ("ac" if riemann == ACOUSTIC else "ex") + (
-        "_g" if hydrostatic else "") + ("_f" if force else "") + ("_fg" if per_ghost else "")
+        "_g" if hydrostatic else "") + ("_f" if force else "") + ("_fg" if per_ghost else "") + (
+        "" if limiter < 0 else ("_mm" if limiter == MINMOD else "_vl"))
     return variant(loop, tag)
+
+
+@njit(cache=True)
+def ghost_slopes(k, i, js, q, ee, grad, rho, gvec, gwalls, wtab, sl, sg, wk):
+    """[wall_muscl] The slopes grad phi . e_k of pair k = (fluid i, ghost q of
+    particle js): sl of i, sg of the ghost, for phi = (p, u_0, .., u_{d-1}).
+
+    The ghost's field is its source's mirrored (physics/walls.py): x_g = M x +
+    b with M the product of its reflections R = I - 2 n n^T, u_g = M u + const,
+    p_g = p + rho_s g.(x_g - x_s) (hydrostatic with gravity), so
+        grad p_g = M (grad p_s - rho_s g) + rho_s g,    grad u_g = M (grad u_s) M^T,
+    and grad p_g . e = (grad p_s - rho_s g).(M^T e) + rho_s g.e,
+    (grad u_g) e = M ((grad u_s)(M^T e)). wk: (2, d) work vectors."""
+    d = sg.shape[0] - 1
+    em = wk[0]
+    tv = wk[1]
+    for a in range(d):
+        em[a] = ee[a, k]
+    for sm in range(gwalls.shape[1] - 1, -1, -1):      # M^T e: the last mirror first
+        w = gwalls[q, sm]
+        if w >= 0:
+            _reflect(em, wtab, w, d)
+    s = 0.0
+    t = 0.0
+    gs = 0.0
+    for a in range(d):
+        s += grad[i, 0, a] * ee[a, k]
+        t += (grad[js, 0, a] - rho[js] * gvec[a]) * em[a]
+        gs += gvec[a] * ee[a, k]
+    sl[0] = s
+    sg[0] = t + rho[js] * gs
+    for b in range(d):
+        s = 0.0
+        t = 0.0
+        for a in range(d):
+            s += grad[i, 1 + b, a] * ee[a, k]
+            t += grad[js, 1 + b, a] * em[a]
+        sl[1 + b] = s
+        tv[b] = t
+    for sm in range(gwalls.shape[1]):                   # M t: the first mirror first
+        w = gwalls[q, sm]
+        if w >= 0:
+            _reflect(tv, wtab, w, d)
+    for b in range(d):
+        sg[1 + b] = tv[b]
+
+
+@njit(cache=True)
+def _reflect(v, wtab, w, d):
+    """v <- R_w v = v - 2 (v.n) n, n the normal of wall w."""
+    vn = 0.0
+    for a in range(d):
+        vn += v[a] * wtab[w, WALL_NORMAL, a]
+    for a in range(d):
+        v[a] -= 2.0 * vn * wtab[w, WALL_NORMAL, a]
 
 
 def same_phase_tag(muscl: bool, limiter: int, riemann: int, hydrostatic: bool) -> str:
@@ -324,6 +424,10 @@ wall_ac_f = contact_loop(ACOUSTIC, False, True, True)      # f: the force on a s
 wall_ac_g_f = contact_loop(ACOUSTIC, True, True, True)
 wall_ac_fg = contact_loop(ACOUSTIC, False, True, False, True)   # fg: per-ghost forces (panel)
 wall_ac_g_fg = contact_loop(ACOUSTIC, True, True, False, True)
+wall_ac_mm = contact_loop(ACOUSTIC, False, True, False, False, MINMOD)   # [wall_muscl]
+wall_ac_vl = contact_loop(ACOUSTIC, False, True, False, False, VANLEER)
+wall_ac_g_mm = contact_loop(ACOUSTIC, True, True, False, False, MINMOD)
+wall_ac_g_vl = contact_loop(ACOUSTIC, True, True, False, False, VANLEER)
 
 
 @njit(cache=True)
@@ -356,6 +460,35 @@ def same_phase(variant, k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0
     else:
         same_vl_ex(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos,
                    grad, gvec, dm, domega, dq, dtag)
+
+
+@njit(cache=True)
+def wall_muscl(variant, k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee,
+               omegar, rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
+               fsum, grad, gsrc, wtab, dtag):
+    """[wall_muscl] The wall loop with MUSCL states of a variant
+    (wall_muscl_variant): one branch per call, none per pair."""
+    if variant == 0:
+        wall_ac_mm(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, omegar,
+                   rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
+                   fsum, grad, gsrc, wtab, dtag)
+    elif variant == 1:
+        wall_ac_vl(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, omegar,
+                   rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
+                   fsum, grad, gsrc, wtab, dtag)
+    elif variant == 2:
+        wall_ac_g_mm(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, omegar,
+                     rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
+                     fsum, grad, gsrc, wtab, dtag)
+    else:
+        wall_ac_g_vl(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, omegar,
+                     rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
+                     fsum, grad, gsrc, wtab, dtag)
+
+
+def wall_muscl_variant(gravity: bool, vanleer: bool) -> int:
+    """Index of the MUSCL wall loop: 2 * gravity + (van Leer, else minmod)."""
+    return 2 * int(gravity) + int(vanleer)
 
 
 def same_phase_variant(muscl: bool, limiter: int, riemann: int, gravity: bool) -> int:

@@ -116,6 +116,8 @@ def remedy(scene) -> str:
     liquid = scene.data["phases"]["liquid"]
     names = [n for key, n in (("p_cavitation", "cavitation floor"),
                               ("dissipation_limiter", "low dissipation")) if key in liquid]
+    if scene.data["numerics"].get("wall_muscl", False):
+        names.append("MUSCL wall pairs")
     return " + ".join(names) or "none"
 
 
@@ -171,7 +173,8 @@ def section_pocket_convergence(sweep: Sweep, runs: list, figs: _Figures) -> str 
         "<p>The worst error against the lossless Rayleigh&ndash;Plesset model over the "
         "complete cycles of each run (up to three), against the particle spacing, per initial "
         "pocket pressure; colour: the remedy (none; the liquid's cavitation floor, "
-        "docs/METHOD.md &sect;3.6; the liquid's low-dissipation Riemann flux, &sect;2.3); "
+        "docs/METHOD.md &sect;3.6; the liquid's low-dissipation Riemann flux, &sect;2.3; "
+        "MUSCL states on the wall and symmetry-plane pairs, &sect;3.2); "
         "solid: the largest radius, dashed: the pocket pressure there, dotted: the period.</p>",
         figs.save_fig(fig, "pocket_convergence", "pocket errors against resolution",
                       "Worst error over three cycles against dx, per pocket pressure and "

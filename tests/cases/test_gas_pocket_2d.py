@@ -194,13 +194,27 @@ def test_low_dissipation_liquid_damps_the_cycle_less(cycle, tmp_path):
     cost: energy never created in a step (1e-12 E0, as
     test_total_energy_never_grows), mass to round-off, no void-flagged
     particle, filling ratio > 0.9."""
+    s, plain, ds = _remedy_cycle(cycle, tmp_path, "phases.liquid.dissipation_limiter=3.0",
+                                 "low_dissipation")
+    _assert_cycle_closer_to_the_model(s, plain)
+    _assert_remedy_costs_no_health(ds)
+
+
+def _remedy_cycle(cycle, tmp_path, override, effect):
+    """The fixture's cycle again with one remedy (``override``, which must
+    switch ``effect`` on): (its summary, the plain run's summary, its dataset)."""
     sc0, ds0 = cycle
-    plain = sc0.case.summary(ds0, sc0)
     sc = load_scene("gas_pocket_2d", COARSE + ["numerics.t_end=0.6", "output.snapshot_every=0.3",
-                                              "phases.liquid.dissipation_limiter=3.0"])
-    ds = read_run(write_run(simulate(sc), tmp_path / "ld.nc"))
-    assert "low_dissipation" in ds.attrs["effects"].split(",")
-    _assert_cycle_closer_to_the_model(sc.case.summary(ds, sc), plain)
+                                              override])
+    ds = read_run(write_run(simulate(sc), tmp_path / "remedy.nc"))
+    assert effect in ds.attrs["effects"].split(",")
+    return sc.case.summary(ds, sc), sc0.case.summary(ds0, sc0), ds
+
+
+def _assert_remedy_costs_no_health(ds):
+    """What a remedy must not cost: energy never created in a step (1e-12 E0,
+    as test_total_energy_never_grows), mass to round-off, no void-flagged
+    particle, filling ratio > 0.9."""
     E = ds["kinetic_energy"].values + ds["internal_energy"].values
     assert np.max(np.diff(E)) <= 1e-12 * abs(E[0])
     m = ds["phase_mass"].values
@@ -236,3 +250,22 @@ def test_refined_box_around_the_pocket(cycle, tmp_path):
     m = ds["phase_mass"].values
     assert np.max(np.abs(m / m[:, :1] - 1)) < 1e-12
     assert np.nanmax(ds["void_particles"].values) == 0
+
+
+def test_muscl_wall_pairs_damp_the_cycle_as_the_full_disc(cycle, tmp_path):
+    """The same cycle with MUSCL states on the symmetry planes' pairs
+    (numerics.wall_muscl, docs/METHOD.md §3.2): the first-order mirror flux
+    carries the liquid's full rho c |u_n| at the planes, where the full disc
+    (no planes) has interior MUSCL pairs. Observed: R_max -2.14 % (plain
+    -3.89 %; the full disc, geometry.symmetry = "none", -2.2 %), pocket
+    pressure there +6.2 % (+11.7 %), period +0.04 %; over three cycles (1.7 s)
+    -2.1/-4.5/-6.6 % against the full disc's -2.2/-4.4/-6.5 % (METHOD §8.5).
+    Asserted: both amplitude errors below 0.7 times the plain run's (observed
+    0.55), the period within 1 %, energy never created in a step (1e-12 E0,
+    as test_total_energy_never_grows), mass to round-off, no void-flagged
+    particle, filling ratio > 0.9."""
+    s, plain, ds = _remedy_cycle(cycle, tmp_path, "numerics.wall_muscl=true", "wall_muscl")
+    assert abs(s["R_max_error"]) < 0.7 * abs(plain["R_max_error"])
+    assert abs(s["p_pocket_min_error"]) < 0.7 * abs(plain["p_pocket_min_error"])
+    assert abs(s["period_error"]) < 0.01
+    _assert_remedy_costs_no_health(ds)
