@@ -18,7 +18,7 @@ from sphimpact.physics.eos import eos_density, phase_table
 from sphimpact.physics.fluxes import ACOUSTIC, ghost_slopes, same_phase_variant
 from sphimpact.physics.walls import ghost_list, ghost_states, update_ghosts
 
-from tests.physics.pair_states import ETA_H, LIQ, pack
+from pair_states import ETA_H, LIQ, pack
 
 TABLE = phase_table([LIQ])
 
