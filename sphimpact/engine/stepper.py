@@ -94,7 +94,8 @@ from sphimpact.physics.effects import SWITCH_NAMES, effect_index, key_index
 from sphimpact.physics.fluxes import ACOUSTIC
 from sphimpact.physics.gravity import body_force, time_step_limit
 from sphimpact.physics.kernels import SUPPORT
-from sphimpact.physics.muscl import VANLEER, apply_correction, same_phase_sums_fluid, same_phase_sums_wall
+from sphimpact.physics.muscl import (VANLEER, apply_correction, same_phase_sums_fluid,
+                                     same_phase_sums_wall)
 from sphimpact.physics.renormalisation import (invert_moments, moments_fluid, moments_wall,
                                                pair_vectors_fluid, pair_vectors_plain_range,
                                                pair_vectors_wall)
@@ -452,19 +453,23 @@ def stepper(sw: Switches):
                     if GRAVITY and RIEMANN == ACOUSTIC:
                         F.iface_ac_g(k_w, k_m, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                      phase, omega, rho, u, p, c, v0, phase, eos, par.gvec,
-                                     domega, dq, nl.g_walls, -1, n_own, par.spring.force, ws.grad, nl.g_src, walls, dtag)
+                                     domega, dq, nl.g_walls, -1, n_own, par.spring.force,
+                                     ws.grad, nl.g_src, walls, dtag)
                     elif GRAVITY:
                         F.iface_ex_g(k_w, k_m, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                      phase, omega, rho, u, p, c, v0, phase, eos, par.gvec,
-                                     domega, dq, nl.g_walls, -1, n_own, par.spring.force, ws.grad, nl.g_src, walls, dtag)
+                                     domega, dq, nl.g_walls, -1, n_own, par.spring.force,
+                                     ws.grad, nl.g_src, walls, dtag)
                     elif RIEMANN == ACOUSTIC:
                         F.iface_ac(k_w, k_m, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                    phase, omega, rho, u, p, c, v0, phase, eos, par.gvec,
-                                   domega, dq, nl.g_walls, -1, n_own, par.spring.force, ws.grad, nl.g_src, walls, dtag)
+                                   domega, dq, nl.g_walls, -1, n_own, par.spring.force,
+                                   ws.grad, nl.g_src, walls, dtag)
                     else:
                         F.iface_ex(k_w, k_m, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                    phase, omega, rho, u, p, c, v0, phase, eos, par.gvec,
-                                   domega, dq, nl.g_walls, -1, n_own, par.spring.force, ws.grad, nl.g_src, walls, dtag)
+                                   domega, dq, nl.g_walls, -1, n_own, par.spring.force,
+                                   ws.grad, nl.g_src, walls, dtag)
                 if WALLS and SPRING:
                     # [spring_wall] the wall loop also sums the fluid's force on the wall
                     fsum = par.spring.force
@@ -473,7 +478,8 @@ def stepper(sw: Switches):
                         F.wall_ac_g_f(k_s, k_w, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                       phase, nl.g_omega, nl.g_rho, nl.g_u, nl.g_p, nl.g_c,
                                       nl.g_v0, nl.g_phase, eos, par.gvec, domega, dq, nl.g_walls,
-                                      par.spring.row[0], n_own, fsum, ws.grad, nl.g_src, walls, dtag)
+                                      par.spring.row[0], n_own, fsum,
+                                      ws.grad, nl.g_src, walls, dtag)
                     else:
                         F.wall_ac_f(k_s, k_w, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                     phase, nl.g_omega, nl.g_rho, nl.g_u, nl.g_p, nl.g_c,
