@@ -39,7 +39,7 @@ from sphimpact.config.specs import (LENGTH, Choice, Name, NameList, Num, PhaseRe
 from sphimpact.config.refine import check_refine, refine_keys
 from sphimpact.config.toml import to_toml
 from sphimpact.errors import InputError
-from sphimpact.physics.effects import EFFECT_NAMES, EFFECTS, effect_keys
+from sphimpact.physics.effects import EFFECT_NAMES, EFFECTS, effect_keys, muscl_on
 
 __all__ = [
     "BUILTIN_DIR",
@@ -707,9 +707,7 @@ def _cross_checks(kind: str, d: dict) -> None:
     table = integrators()[num["integrator"]]
     cfl = num["cfl"]
     dim = case.dim
-    # MUSCL as the engine will run it: the key, unless [effects] disable drops it
-    muscl = (bool(num.get("muscl", effect_keys()["numerics.muscl"].default))
-             and "muscl" not in d.get("effects", {}).get("disable", []))
+    muscl = muscl_on(d)   # as the engine will run it
     cmax = table.cfl_limit(dim, muscl)
     if not (0 < cfl <= cmax):
         where = (" in 1D" if dim == 1 else f" in {dim}D") + (

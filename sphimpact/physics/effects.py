@@ -30,7 +30,8 @@ from sphimpact.physics.phase_table import DLIM, PMIN
 
 __all__ = ["Effect", "Key", "WorkArray", "Column", "EFFECTS", "EFFECT_NAMES", "SWITCH_NAMES",
            "KEY_PATHS",
-           "effect", "effect_index", "effect_keys", "key_index", "key_value", "key_values"]
+           "effect", "effect_index", "effect_keys", "key_index", "key_value", "key_values",
+           "muscl_on"]
 
 
 @dataclass(frozen=True)
@@ -220,12 +221,18 @@ def _check_standoff(case, data: dict) -> None:
                                             "numerics.shifting = true, or wall_standoff = 0")
 
 
+def muscl_on(data: dict) -> bool:
+    """MUSCL as the engine will run it: numerics.muscl (or its default), unless
+    [effects] disable drops it."""
+    return (bool(data.get("numerics", {}).get("muscl", effect_keys()["numerics.muscl"].default))
+            and "muscl" not in data.get("effects", {}).get("disable", []))
+
+
 def _check_wall_muscl(case, data: dict) -> None:
     """MUSCL on the wall pairs needs MUSCL's gradients, and the plain wall loop."""
-    num = data.get("numerics", {})
-    if not num.get("wall_muscl", False):
+    if not data.get("numerics", {}).get("wall_muscl", False):
         return
-    if not num.get("muscl", True) or "muscl" in data.get("effects", {}).get("disable", []):
+    if not muscl_on(data):
         raise err("numerics.wall_muscl", "reconstructs with MUSCL's gradients: set "
                                          "numerics.muscl = true, or wall_muscl = false")
     if data.get("wall") or data.get("panel"):
@@ -489,7 +496,7 @@ EFFECTS: tuple[Effect, ...] = (
         "wall_muscl",
         "MUSCL states on the wall pairs of a phase too: the ghost's gradient is its source's "
         "mirrored, so a wall or symmetry plane is no more dissipative than the interior "
-        "(physics/fluxes.py ghost_slopes)",
+        "(physics/fluxes.py contact_loop, physics/walls.py ghost_slopes)",
         implied=lambda scene: (bool(key_value(scene, "numerics.wall_muscl"))
                                and scene.case.has_walls(scene.data)),
         keys=(Key("numerics.wall_muscl", Bool(), False),),

@@ -48,6 +48,18 @@ def eos_sound_speed(rho, rho0, c0, gamma):
     return c0 * (rho / rho0) ** (0.5 * (gamma - 1.0))
 
 
+@njit(cache=True)
+def density_sound_constants(eos):
+    """Per phase of the table, the constants of eos_density_sound computed as in
+    eos_density: (K = rho0 c0^2 / gamma, 1 / gamma)."""
+    kk = np.empty(eos.shape[0])
+    ig = np.empty(eos.shape[0])
+    for q in range(eos.shape[0]):
+        kk[q] = eos[q, RHO0] * eos[q, C0] * eos[q, C0] / eos[q, GAMMA]
+        ig[q] = 1.0 / eos[q, GAMMA]
+    return kk, ig
+
+
 @njit(cache=True, error_model="numpy")
 def eos_density_sound(p, rho0, c0, k, inv_gamma, pref):
     """(rho(p), c(rho(p))) with one power, given K = rho0 c0^2/gamma and

@@ -38,9 +38,10 @@ from numba import njit
 
 from sphimpact.jit import variant
 
-from sphimpact.physics.eos import RHO0, C0, GAMMA, PBG, PMIN, PREF, DLIM, eos_density_sound
-from sphimpact.physics.muscl import MINMOD, VANLEER, minmod, van_leer
-from sphimpact.physics.walls import WALL_NORMAL
+from sphimpact.physics.eos import (RHO0, C0, GAMMA, PBG, PMIN, PREF, DLIM,
+                                   density_sound_constants, eos_density_sound)
+from sphimpact.physics.muscl import MINMOD, VANLEER, limited_states
+from sphimpact.physics.walls import ghost_slopes
 from sphimpact.physics.riemann import (acoustic_sample_lim, acoustic_star_lim, exact_sample,
                                        exact_star)
 
@@ -79,12 +80,7 @@ def same_phase_loop(muscl: bool, limiter: int, riemann: int, hydrostatic: bool):
         bur = np.empty((BLOCK, d))
         uE = np.empty(d)
         vm = np.empty(d)
-        # per-phase EOS constants, computed as in eos.eos_density
-        kk = np.empty(eos.shape[0])
-        ig = np.empty(eos.shape[0])
-        for q in range(eos.shape[0]):
-            kk[q] = eos[q, RHO0] * eos[q, C0] * eos[q, C0] / eos[q, GAMMA]
-            ig[q] = 1.0 / eos[q, GAMMA]
+        kk, ig = density_sound_constants(eos)   # per-phase EOS constants
         for kb in range(k0, k1, BLOCK):
             ke = min(kb + BLOCK, k1)
             # ---- pass 1: the states of the block's pairs ----
@@ -96,31 +92,20 @@ def same_phase_loop(muscl: bool, limiter: int, riemann: int, hydrostatic: bool):
                 if muscl:
                     # reconstruct p and u at the pair midpoint (Van Leer 1979)
                     ph = phasee[i]
-                    dp = pe[j] - pe[i]
                     si = 0.0
                     sj = 0.0
                     for a in range(d):
                         si += grad[i, 0, a] * ee[a, k]
                         sj += grad[j, 0, a] * ee[a, k]
-                    if limiter == MINMOD:
-                        pl = pe[i] + 0.5 * minmod(si * r, dp)
-                        pr = pe[j] - 0.5 * minmod(sj * r, dp)
-                    else:
-                        pl = pe[i] + 0.5 * van_leer(si * r, dp)
-                        pr = pe[j] - 0.5 * van_leer(sj * r, dp)
+                    pl, pr = limited_states(pe[i], pe[j], si, sj, r, limiter)
                     for b in range(d):
-                        du = ue[b, j] - ue[b, i]
                         si = 0.0
                         sj = 0.0
                         for a in range(d):
                             si += grad[i, 1 + b, a] * ee[a, k]
                             sj += grad[j, 1 + b, a] * ee[a, k]
-                        if limiter == MINMOD:
-                            bul[q, b] = ue[b, i] + 0.5 * minmod(si * r, du)
-                            bur[q, b] = ue[b, j] - 0.5 * minmod(sj * r, du)
-                        else:
-                            bul[q, b] = ue[b, i] + 0.5 * van_leer(si * r, du)
-                            bur[q, b] = ue[b, j] - 0.5 * van_leer(sj * r, du)
+                        bul[q, b], bur[q, b] = limited_states(ue[b, i], ue[b, j], si, sj, r,
+                                                              limiter)
                     rho0 = eos[ph, RHO0]
                     c0 = eos[ph, C0]
                     pref = eos[ph, PREF]
@@ -225,7 +210,7 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool, force: bool = Fals
     ``limiter`` >= 0 (a wall loop, [wall_muscl]; MINMOD or VANLEER): a pair
     whose ghost mirrors a particle of i's phase takes MUSCL states at the pair
     midpoint, as a same-phase pair does, the ghost's gradient being the
-    mirror of its source's (``ghost_slopes``): the mirrored flow seen as one
+    mirror of its source's (walls.ghost_slopes): the mirrored flow seen as one
     flow across the plane, so that a wall or symmetry plane is no more
     dissipative than the interior (docs/METHOD.md §3.2). The fluid gradients
     ``grad``, the ghosts' sources ``gsrc`` and the wall table ``wtab`` are
@@ -238,6 +223,7 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool, force: bool = Fals
         sl = np.empty(1 + d)    # [wall_muscl] slopes grad phi . e of the fluid side,
         sg = np.empty(1 + d)    # of the ghost side (phi = p, u_0, .., u_{d-1})
         wk = np.empty((2, d))   # work vectors of ghost_slopes
+        kk, ig = density_sound_constants(eos)   # [wall_muscl] per-phase EOS constants
         for k in range(k0, k1):
             i = pi[k]
             j = pj[k]
@@ -255,27 +241,15 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool, force: bool = Fals
                 r = rr[k]
                 ph = phasee[i]
                 ghost_slopes(k, i, gsrc[j], j, ee, grad, rhoe, gvec, gwalls, wtab, sl, sg, wk)
-                dp = pr - pl
-                if limiter == MINMOD:
-                    pl = pe[i] + 0.5 * minmod(sl[0] * r, dp)
-                    pr = pr_[j] - 0.5 * minmod(sg[0] * r, dp)
-                else:
-                    pl = pe[i] + 0.5 * van_leer(sl[0] * r, dp)
-                    pr = pr_[j] - 0.5 * van_leer(sg[0] * r, dp)
+                pl, pr = limited_states(pe[i], pr_[j], sl[0], sg[0], r, limiter)
                 for a in range(d):
-                    du = ur[a, j] - ue[a, i]
-                    if limiter == MINMOD:
-                        uln += (ue[a, i] + 0.5 * minmod(sl[1 + a] * r, du)) * ee[a, k]
-                        urn += (ur[a, j] - 0.5 * minmod(sg[1 + a] * r, du)) * ee[a, k]
-                    else:
-                        uln += (ue[a, i] + 0.5 * van_leer(sl[1 + a] * r, du)) * ee[a, k]
-                        urn += (ur[a, j] - 0.5 * van_leer(sg[1 + a] * r, du)) * ee[a, k]
+                    ua, ub = limited_states(ue[a, i], ur[a, j], sl[1 + a], sg[1 + a], r, limiter)
+                    uln += ua * ee[a, k]
+                    urn += ub * ee[a, k]
                 rho0 = eos[ph, RHO0]
                 c0 = eos[ph, C0]
-                kq = rho0 * c0 * c0 / eos[ph, GAMMA]
-                ig = 1.0 / eos[ph, GAMMA]
-                rl, cl = eos_density_sound(pl, rho0, c0, kq, ig, eos[ph, PREF])
-                rrho, crr = eos_density_sound(pr, rho0, c0, kq, ig, eos[ph, PREF])
+                rl, cl = eos_density_sound(pl, rho0, c0, kk[ph], ig[ph], eos[ph, PREF])
+                rrho, crr = eos_density_sound(pr, rho0, c0, kk[ph], ig[ph], eos[ph, PREF])
             else:
                 for a in range(d):
                     uln += ue[a, i] * ee[a, k]
@@ -334,61 +308,6 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool, force: bool = Fals
         "_g" if hydrostatic else "") + ("_f" if force else "") + ("_fg" if per_ghost else "") + (
         "" if limiter < 0 else ("_mm" if limiter == MINMOD else "_vl"))
     return variant(loop, tag)
-
-
-@njit(cache=True)
-def ghost_slopes(k, i, js, q, ee, grad, rho, gvec, gwalls, wtab, sl, sg, wk):
-    """[wall_muscl] The slopes grad phi . e_k of pair k = (fluid i, ghost q of
-    particle js): sl of i, sg of the ghost, for phi = (p, u_0, .., u_{d-1}).
-
-    The ghost's field is its source's mirrored (physics/walls.py): x_g = M x +
-    b with M the product of its reflections R = I - 2 n n^T, u_g = M u + const,
-    p_g = p + rho_s g.(x_g - x_s) (hydrostatic with gravity), so
-        grad p_g = M (grad p_s - rho_s g) + rho_s g,    grad u_g = M (grad u_s) M^T,
-    and grad p_g . e = (grad p_s - rho_s g).(M^T e) + rho_s g.e,
-    (grad u_g) e = M ((grad u_s)(M^T e)). wk: (2, d) work vectors."""
-    d = sg.shape[0] - 1
-    em = wk[0]
-    tv = wk[1]
-    for a in range(d):
-        em[a] = ee[a, k]
-    for sm in range(gwalls.shape[1] - 1, -1, -1):      # M^T e: the last mirror first
-        w = gwalls[q, sm]
-        if w >= 0:
-            _reflect(em, wtab, w, d)
-    s = 0.0
-    t = 0.0
-    gs = 0.0
-    for a in range(d):
-        s += grad[i, 0, a] * ee[a, k]
-        t += (grad[js, 0, a] - rho[js] * gvec[a]) * em[a]
-        gs += gvec[a] * ee[a, k]
-    sl[0] = s
-    sg[0] = t + rho[js] * gs
-    for b in range(d):
-        s = 0.0
-        t = 0.0
-        for a in range(d):
-            s += grad[i, 1 + b, a] * ee[a, k]
-            t += grad[js, 1 + b, a] * em[a]
-        sl[1 + b] = s
-        tv[b] = t
-    for sm in range(gwalls.shape[1]):                   # M t: the first mirror first
-        w = gwalls[q, sm]
-        if w >= 0:
-            _reflect(tv, wtab, w, d)
-    for b in range(d):
-        sg[1 + b] = tv[b]
-
-
-@njit(cache=True)
-def _reflect(v, wtab, w, d):
-    """v <- R_w v = v - 2 (v.n) n, n the normal of wall w."""
-    vn = 0.0
-    for a in range(d):
-        vn += v[a] * wtab[w, WALL_NORMAL, a]
-    for a in range(d):
-        v[a] -= 2.0 * vn * wtab[w, WALL_NORMAL, a]
 
 
 def same_phase_tag(muscl: bool, limiter: int, riemann: int, hydrostatic: bool) -> str:

@@ -42,6 +42,17 @@ def van_leer(a, b):
 
 
 @njit(cache=True)
+def limited_states(phi_i, phi_j, s_i, s_j, r, limiter):
+    """(phi_L, phi_R) of a pair at its midpoint: phi_L = phi_i + 1/2 lim(s_i r, Delta),
+    phi_R = phi_j - 1/2 lim(s_j r, Delta), Delta = phi_j - phi_i, s the slopes
+    grad phi . e of each side (MINMOD or VANLEER)."""
+    dphi = phi_j - phi_i
+    if limiter == MINMOD:
+        return phi_i + 0.5 * minmod(s_i * r, dphi), phi_j - 0.5 * minmod(s_j * r, dphi)
+    return phi_i + 0.5 * van_leer(s_i * r, dphi), phi_j - 0.5 * van_leer(s_j * r, dphi)
+
+
+@njit(cache=True)
 def same_phase_sums_fluid(k0, k1, pi, pj, rr, ee, ff, omega, p, u, m, g, dtag):
     """Over same-phase fluid pairs [k0, k1): the same-phase M (upper triangle)
     and the gradient sums g[i, v] += omega_j (phi_j - phi_i) F e of

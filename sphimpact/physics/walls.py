@@ -343,3 +343,58 @@ def reflect_at_walls(x, m, q, n, walls):
                     if qn < 0.0:
                         q[a, i] -= 2.0 * qn * nrm
     return count
+
+
+@njit(cache=True)
+def ghost_slopes(k, i, js, q, ee, grad, rho, gvec, gwalls, wtab, sl, sg, wk):
+    """[wall_muscl] The slopes grad phi . e_k of pair k = (fluid i, ghost q of
+    particle js): sl of i, sg of the ghost, for phi = (p, u_0, .., u_{d-1}).
+
+    The ghost's field is its source's mirrored (update_ghosts): x_g = M x +
+    b with M the product of its reflections R = I - 2 n n^T, u_g = M u + const,
+    p_g = p + rho_s g.(x_g - x_s) (hydrostatic with gravity), so
+        grad p_g = M (grad p_s - rho_s g) + rho_s g,    grad u_g = M (grad u_s) M^T,
+    and grad p_g . e = (grad p_s - rho_s g).(M^T e) + rho_s g.e,
+    (grad u_g) e = M ((grad u_s)(M^T e)). wk: (2, d) work vectors."""
+    d = sg.shape[0] - 1
+    em = wk[0]
+    tv = wk[1]
+    for a in range(d):
+        em[a] = ee[a, k]
+    for sm in range(gwalls.shape[1] - 1, -1, -1):      # M^T e: the last mirror first
+        w = gwalls[q, sm]
+        if w >= 0:
+            reflect(em, wtab, w, d)
+    s = 0.0
+    t = 0.0
+    gs = 0.0
+    for a in range(d):
+        s += grad[i, 0, a] * ee[a, k]
+        t += (grad[js, 0, a] - rho[js] * gvec[a]) * em[a]
+        gs += gvec[a] * ee[a, k]
+    sl[0] = s
+    sg[0] = t + rho[js] * gs
+    for b in range(d):
+        s = 0.0
+        t = 0.0
+        for a in range(d):
+            s += grad[i, 1 + b, a] * ee[a, k]
+            t += grad[js, 1 + b, a] * em[a]
+        sl[1 + b] = s
+        tv[b] = t
+    for sm in range(gwalls.shape[1]):                   # M t: the first mirror first
+        w = gwalls[q, sm]
+        if w >= 0:
+            reflect(tv, wtab, w, d)
+    for b in range(d):
+        sg[1 + b] = tv[b]
+
+
+@njit(cache=True)
+def reflect(v, wtab, w, d):
+    """A free vector v <- R_w v = v - 2 (v.n) n, n the normal of wall w."""
+    vn = 0.0
+    for a in range(d):
+        vn += v[a] * wtab[w, WALL_NORMAL, a]
+    for a in range(d):
+        v[a] -= 2.0 * vn * wtab[w, WALL_NORMAL, a]

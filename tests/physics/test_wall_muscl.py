@@ -15,8 +15,8 @@ from sphimpact.config.scene import load_scene
 from sphimpact.engine.assembly import evaluate_rhs
 from sphimpact.engine.stepper import Switches
 from sphimpact.physics.eos import eos_density, phase_table
-from sphimpact.physics.fluxes import ACOUSTIC, ghost_slopes, same_phase_variant
-from sphimpact.physics.walls import ghost_list, ghost_states, update_ghosts
+from sphimpact.physics.fluxes import ACOUSTIC, same_phase_variant
+from sphimpact.physics.walls import ghost_list, ghost_slopes, ghost_states, update_ghosts
 
 from pair_states import ETA_H, LIQ, pack
 
