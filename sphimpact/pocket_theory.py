@@ -52,6 +52,22 @@ incompressible (the SPH liquid has c = 1500 m/s: the annulus' acoustic
 frequency ~c/(S - R) is ~200 times the pocket frequency), inviscid, without
 surface tension and gravity; the gases are uniform (their sound crossing
 times are short next to the period) and isentropic (no heat exchange).
+
+Shape stability (docs/METHOD.md §5.2). The radial motion is a solution, not
+necessarily a stable one. A shape mode r = R + a(t) cos(n theta) of the
+pocket's surface (liquid potential R R' ln r + b r^-n cos(n theta), uniform
+gas pressure at the surface, linearised) obeys
+
+    a'' + 2 (R'/R) a' - (n - 1) (R''/R) a = 0,
+
+the cylindrical counterpart of Plesset's (1954) equation for a spherical
+bubble (3 R'/R there), in an unbounded liquid without surface tension (the
+outer free surface at S changes b by a relative (R/S)^(2n)). Where R'' > 0 --
+the gas accelerating the liquid outwards at the start, and decelerating it at
+every recompression -- the heavy liquid is pushed by the light gas and the
+modes grow (Rayleigh-Taylor); the periodic R(t) makes the growth parametric.
+``shape_mode`` integrates it along a prescribed R(t); ``pocket_shape_mode``
+along this module's R(t).
 """
 from __future__ import annotations
 
@@ -62,7 +78,8 @@ import numpy as np
 from scipy.integrate import solve_ivp
 from scipy.optimize import brentq
 
-__all__ = ["Pocket", "equilibrium_radius", "linear_frequency", "solve", "energy"]
+__all__ = ["Pocket", "equilibrium_radius", "linear_frequency", "solve", "energy",
+           "shape_mode", "pocket_shape_mode", "cycle_amplification"]
 
 
 @dataclass(frozen=True)
@@ -183,3 +200,88 @@ def solve(pk: Pocket, t_end: float, n: int = 2001, rtol: float = 1e-11) -> Pocke
     R_max = math.sqrt(2 * float(ye[0][0])) if ev.size >= 1 else math.nan
     p_min = float(pk.p_gas(R_max)) if ev.size >= 1 else math.nan
     return PocketSolution(t, R, Rdot, pk.p_gas(R), pk.p_outer(R), period, R_max, p_min)
+
+
+@dataclass
+class ShapeMode:
+    """A shape mode n of the pocket's surface along a radial motion R(t),
+    started as a(0) = 1, a'(0) = 0 (the amplitude is relative to its start)."""
+    n: int
+    t: np.ndarray
+    R: np.ndarray
+    a: np.ndarray          # a(t) / a(0)
+    adot: np.ndarray       # a'(t) / a(0), 1/s
+    t_extrema: np.ndarray  # times of a' = 0 (the extrema of a, located by events)
+    a_extrema: np.ndarray  # a there
+    dense: object = None   # a(t) between the samples (the integrator's dense output)
+
+
+def _shape_rhs(n, R, Rd, Rdd, a, ad):
+    """(a', a'') of a'' + 2 (R'/R) a' - (n - 1) (R''/R) a = 0 (module docstring)."""
+    return ad, -2.0 * Rd / R * ad + (n - 1) * Rdd / R * a
+
+
+def shape_mode(n: int, t_end: float, radius, n_out: int = 2001,
+               rtol: float = 1e-10) -> ShapeMode:
+    """Mode n along a prescribed motion: ``radius(t)`` returns (R, R', R'')."""
+    if n < 1:
+        raise ValueError("the mode number n must be >= 1")
+
+    def rhs(t, y):
+        R, Rd, Rdd = radius(t)
+        return _shape_rhs(n, R, Rd, Rdd, y[0], y[1])
+
+    def turn(t, y):
+        return y[1]
+    t = np.linspace(0.0, t_end, n_out)
+    sol = solve_ivp(rhs, (0.0, t_end), [1.0, 0.0], method="DOP853", t_eval=t,
+                    rtol=rtol, atol=1e-12, events=turn, dense_output=True)
+    if not sol.success:
+        raise RuntimeError(f"shape mode: {sol.message}")
+    R = np.array([radius(ti)[0] for ti in t])
+    return ShapeMode(n, t, R, sol.y[0], sol.y[1], sol.t_events[0], sol.y_events[0][:, 0],
+                     lambda tt: sol.sol(tt)[0])
+
+
+def pocket_shape_mode(pk: Pocket, n: int, t_end: float, n_out: int = 2001,
+                      rtol: float = 1e-11) -> ShapeMode:
+    """Mode n along the pocket's own R(t) from rest at R0 (integrated together
+    with the Rayleigh-Plesset equation: R'' = (X'' - R'^2)/R, X = R^2/2)."""
+    if n < 1:
+        raise ValueError("the mode number n must be >= 1")
+
+    def rhs(t, y):
+        X, V, a, ad = y
+        dX, acc = _rhs(t, (X, V), pk)
+        R = math.sqrt(2.0 * X)
+        Rd = V / R
+        da, dad = _shape_rhs(n, R, Rd, (acc - Rd * Rd) / R, a, ad)
+        return [dX, acc, da, dad]
+
+    def turn(t, y):
+        return y[3]
+    t = np.linspace(0.0, t_end, n_out)
+    sol = solve_ivp(rhs, (0.0, t_end), [0.5 * pk.R0 ** 2, 0.0, 1.0, 0.0], method="DOP853",
+                    t_eval=t, rtol=rtol, atol=1e-14 * pk.R0 ** 2, events=turn,
+                    dense_output=True)
+    if not sol.success:
+        raise RuntimeError(f"pocket shape mode: {sol.message}")
+    return ShapeMode(n, t, np.sqrt(2.0 * sol.y[0]), sol.y[2], sol.y[3], sol.t_events[0],
+                     sol.y_events[0][:, 2], lambda tt: sol.sol(tt)[2])
+
+
+def cycle_amplification(mode: ShapeMode, period: float) -> list[float]:
+    """The largest |a|/a(0) in each full period [k T, (k+1) T] within the mode's
+    times: over its extrema (a' = 0, exact to the integrator's tolerance), the
+    samples and the period's ends (the collapses, where |a| is often still rising)."""
+    ends = np.arange(1, int(mode.t[-1] / period * (1 + 1e-12)) + 1) * period
+    ends = ends[ends <= mode.t[-1]]
+    t = np.concatenate([mode.t, mode.t_extrema, ends])
+    a = np.abs(np.concatenate([mode.a, mode.a_extrema, mode.dense(ends)]))
+    out = []
+    k = 0
+    while (k + 1) * period <= mode.t[-1] * (1 + 1e-12):
+        m = (t >= k * period) & (t <= (k + 1) * period)
+        out.append(float(a[m].max()))
+        k += 1
+    return out

@@ -7,6 +7,10 @@
 * the worst error over three cycles against the resolution, per initial
   pocket pressure and per remedy (none, the cavitation floor, the liquid's
   low-dissipation flux);
+* the pocket's shape: the largest relative amplitude of its surface modes
+  against time (``gas_pocket_2d.shape_modes``), beside the linear theory's
+  growth of a mode seeded at rest (``pocket_theory.pocket_shape_mode``): where
+  the radial model stops describing the later cycles;
 * void diagnostics: void-flagged particles, the global volume balance and
   the minimum filling ratio against time (any kind's runs: the wave impact
   uses it too).
@@ -183,6 +187,89 @@ def section_pocket_convergence(sweep: Sweep, runs: list, figs: _Figures) -> str 
         _html_table(table, cols)])
 
 
+def _shape_series(sweep: Sweep, run):
+    """(snapshot times, largest eps_n over the modes) of a gas-pocket run (cached)."""
+    if "shape" in run.cache:
+        return run.cache["shape"]
+    from sphimpact.cases.gas_pocket_2d import shape_modes
+    from sphimpact.io.store import read_run
+    ds = read_run(sweep.path / str(run.row["file"]))
+    try:
+        if "volume" not in ds or "snapshot_time" not in ds:
+            out = None
+        else:
+            t, _, eps = shape_modes(ds, run.scene.get("geometry.symmetry"))
+            out = (t, eps.max(axis=1))
+    finally:
+        ds.close()
+    run.cache["shape"] = out
+    return out
+
+
+#: Modes whose linear growth the shape section draws (METHOD §5.2).
+SHAPE_THEORY_MODES = (4, 8, 16)
+
+
+def section_pocket_shape(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
+    from sphimpact.pocket_theory import pocket_shape_mode
+    runs = [r for r in runs if "pocket_radius" in _series(sweep, r)
+            and _shape_series(sweep, r) is not None]
+    if not runs:
+        return None
+    pressures = sorted({r.scene.get("pocket.pressure") / r.p0 for r in runs})
+    fig = figs.figure(8.0, 6.0)
+    ax_s, ax_t = fig.subplots(2, 1, sharex=True)
+    rows = []
+    for k, r in enumerate(runs):
+        t, e = _shape_series(sweep, r)
+        ax_s.semilogy(t, np.maximum(e, 1e-6), color=f"C{k % 10}", lw=1.2, label=r.name)
+        s = _series(sweep, r)["summary"]
+        rows.append({"case": r.name, "dx_m": r.dx,
+                     **{key: s[key] for key in ("shape_initial", "shape_initial_mode",
+                                                "cycle1_shape_max", "cycle1_shape_mode",
+                                                "cycle2_shape_max", "cycle2_shape_mode",
+                                                "cycle3_shape_max", "cycle3_shape_mode",
+                                                "R_max_error_worst",
+                                                "p_pocket_min_error_worst") if key in s}})
+    t_end = max(float(_shape_series(sweep, r)[0][-1]) for r in runs)
+    for k, pr in enumerate(pressures):
+        run = next(r for r in runs if r.scene.get("pocket.pressure") / r.p0 == pr)
+        pk = _series(sweep, run)["ref"]
+        for ls, n in zip(("-", "--", ":"), SHAPE_THEORY_MODES):
+            m = pocket_shape_mode(pk, n, t_end, n_out=3001)
+            ax_t.semilogy(m.t, np.maximum(np.abs(m.a), 1e-3), color=f"C{k % 10}", ls=ls, lw=1.0,
+                          label=f"{pr:g} p0, n = {n}")
+    ax_s.axhline(1.0, color="0.5", lw=0.8, ls=":")
+    ax_s.set_ylabel("SPH: largest |a_n|/R", fontsize=8)
+    ax_t.set_ylabel("model: |a_n(t)|/a_n(0)", fontsize=8)
+    ax_t.set_xlabel("time  [s]")
+    for ax in (ax_s, ax_t):
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend(fontsize=6.5, ncol=3)
+    table = pd.DataFrame(rows)
+    rel = figs.save_csv(table, "pocket_shape")
+    return "\n".join([
+        "<p>The radial motion is unstable to the surface's shape modes r = R + a_n cos n&theta; "
+        "(docs/METHOD.md &sect;5.2: a&#776; + 2(R&#775;/R)a&#775; &minus; (n &minus; 1)(R&#776;/R)a "
+        "= 0, the cylindrical form of Plesset's equation): they grow wherever the gas "
+        "accelerates the liquid outwards, at the start and at every recompression. Top: the "
+        "largest relative amplitude |a_n|/R (n = 2&ndash;16; the quarter model's even modes) "
+        "of each run's pocket, from the pocket gas' harmonic moments in the snapshots "
+        "(above 1: the pocket has broken up). Bottom: the model's growth of modes seeded at "
+        "rest, per initial pocket pressure. The lossless radial model describes a cycle only "
+        "while the pocket is still near-circular.</p>",
+        figs.save_fig(fig, "pocket_shape", "pocket shape modes",
+                      "Largest relative shape-mode amplitude of the SPH pocket (top) and the "
+                      "linear theory's growth of a mode seeded at rest (bottom)."),
+        f'<p><a href="{_esc(rel)}">pocket_shape.csv</a>:</p>',
+        _html_table(table, {"case": "case", "dx_m": "dx [m]", "shape_initial": "initial",
+                            "shape_initial_mode": "n", "cycle1_shape_max": "cycle 1",
+                            "cycle1_shape_mode": "n", "cycle2_shape_max": "cycle 2",
+                            "cycle2_shape_mode": "n", "cycle3_shape_max": "cycle 3",
+                            "cycle3_shape_mode": "n", "R_max_error_worst": "R max worst",
+                            "p_pocket_min_error_worst": "p worst"})])
+
+
 def section_void(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
     runs = [r for r in runs if "void_particles" in _void_series(sweep, r)]
     if not runs:
@@ -226,4 +313,5 @@ def section_void(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
                             "filling_min_bulk": "min bulk filling"})])
 
 
-__all__ = ["section_pocket", "section_pocket_convergence", "section_void"]
+__all__ = ["section_pocket", "section_pocket_convergence", "section_pocket_shape",
+           "section_void"]

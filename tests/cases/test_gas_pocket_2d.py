@@ -269,3 +269,107 @@ def test_muscl_wall_pairs_damp_the_cycle_as_the_full_disc(cycle, tmp_path):
     assert abs(s["p_pocket_min_error"]) < 0.7 * abs(plain["p_pocket_min_error"])
     assert abs(s["period_error"]) < 0.01
     _assert_remedy_costs_no_health(ds)
+
+
+# ---- the pocket's shape (docs/METHOD.md §5.2, §8.5)
+
+def _shape_dataset(radius, theta_max, nr=300, nt=600):
+    """A snapshot of a pocket whose surface is r = radius(theta): pocket particles
+    at the midpoints of a polar grid of [0, radius(theta)] x [0, theta_max], each
+    with its cell's area r dr dtheta (midpoint quadrature of the area moments)."""
+    import xarray as xr
+    th = (np.arange(nt) + 0.5) * theta_max / nt
+    s = (np.arange(nr) + 0.5) / nr
+    T, S = np.meshgrid(th, s)
+    Rt = radius(T)
+    r = S * Rt
+    w = r * (Rt / nr) * (theta_max / nt)
+    n = w.size
+    return xr.Dataset({"x": (("snapshot", "particle"), (r * np.cos(T)).reshape(1, n)),
+                       "y": (("snapshot", "particle"), (r * np.sin(T)).reshape(1, n)),
+                       "volume": (("snapshot", "particle"), w.reshape(1, n)),
+                       "phase": (("snapshot", "particle"), np.full((1, n), 2))},
+                      coords={"snapshot_time": ("snapshot", [0.0]),
+                              "phase_name": ("phase_id", ["gas", "liquid", "pocket"])})
+
+
+@pytest.mark.parametrize("symmetry", ["quarter", "none"])
+def test_shape_modes_recover_a_known_surface(symmetry):
+    from sphimpact.cases.gas_pocket_2d import shape_modes
+    eps, theta0 = 0.01, (0.0 if symmetry == "quarter" else 0.3)
+    theta_max = 0.5 * math.pi if symmetry == "quarter" else 2 * math.pi
+    ds = _shape_dataset(lambda t: 1.3 * (1 + eps * np.cos(8 * (t - theta0))
+                                         + 0.5 * eps * np.cos(4 * t)), theta_max)
+    _, modes, e = shape_modes(ds, symmetry)
+    got = dict(zip(modes, e[0]))
+    if symmetry == "quarter":
+        assert all(n % 2 == 0 for n in modes)
+    # the moments are linear in the amplitudes up to second order: the product of
+    # modes 4 and 8 adds (n + 2)(n + 1)/2 eps_4 eps_8 to the n = 4 moment, a relative
+    # (n + 1)/2 eps_8 = 2.5 % (and ~1e-3 to n = 8); the modes the surface does not
+    # have read only such products (n = 12: from 4 x 8) or nothing
+    assert got[8] == pytest.approx(eps, rel=0.01)
+    assert got[4] == pytest.approx(0.5 * eps, rel=0.04)
+    assert max(got[n] for n in (2, 6, 10, 14)) < 1e-3 * eps
+    if symmetry == "none":
+        assert max(got[n] for n in (3, 5, 7, 9)) < 1e-3 * eps
+
+
+def test_pocket_stays_circular_through_the_first_cycle(cycle):
+    """At 2 p0 the linear theory amplifies the surface modes 4-16 times in the first
+    cycle (METHOD §5.2); the SPH pocket seeded by the square lattice's staircase
+    (~5 % at dx 0.25 m, mostly n = 16, finer than the kernel) stays near-circular
+    through it, so that the radial model applies (observed: 0.049 -> 0.049)."""
+    sc, ds = cycle
+    s = sc.case.summary(ds, sc)
+    assert 0.0 < s["shape_initial"] < 0.1
+    assert s["cycle1_shape_max"] < 0.2
+
+
+def _setup_dataset(s):
+    """The initial state of a Setup as a one-snapshot Dataset for shape_modes."""
+    import xarray as xr
+    lay = StateLayout(2)
+    x, omega = s.y[lay.x], s.y[lay.omega]
+    v = lambda a: (("snapshot", "particle"), a.reshape(1, -1))   # noqa: E731
+    return xr.Dataset({"x": v(x[0]), "y": v(x[1]), "volume": v(omega), "phase": v(s.phase)},
+                      coords={"snapshot_time": ("snapshot", [0.0]),
+                              "phase_name": ("phase_id", list(s.phase_names))})
+
+
+@pytest.mark.parametrize("symmetry, area", [("quarter", 100.0), ("none", 400.0)])
+def test_polar_lattice_tiles_the_tank_with_circular_surfaces(symmetry, area):
+    from sphimpact.cases.gas_pocket_2d import shape_modes
+    over = COARSE + ['geometry.lattice="polar"', f'geometry.symmetry="{symmetry}"']
+    sc = load_scene("gas_pocket_2d", over)
+    s = sc.case.build(sc)
+    lay = StateLayout(2)
+    omega = s.y[lay.omega]
+    names = s.phase_names
+    f = 4.0 if symmetry == "quarter" else 1.0
+    # the rings' volumes are the exact areas of their sectors: round-off only
+    assert omega.sum() == pytest.approx(area, rel=1e-12)
+    assert omega[s.phase == names.index("pocket")].sum() == pytest.approx(math.pi / f, rel=1e-12)
+    assert omega[s.phase == names.index("liquid")].sum() == pytest.approx(24 * math.pi / f,
+                                                                          rel=1e-12)
+    # both surfaces are circles: the square lattice's staircase seeds ~5 % (n = 16) at
+    # this spacing, the rings < 5e-3 (what remains: the packing of the pocket gas, which
+    # moves its particles up to 0.16 spacing, and the angular sampling of the rings)
+    _, _, eps = shape_modes(_setup_dataset(s), symmetry)
+    assert eps.max() < 5e-3
+    cart = load_scene("gas_pocket_2d", COARSE + [f'geometry.symmetry="{symmetry}"'])
+    assert shape_modes(_setup_dataset(cart.case.build(cart)), symmetry)[2].max() > 0.02
+    # no particle closer to another than 0.5 spacing (the rings meet the square lattice
+    # of the outer gas with a gap of half a cell at worst)
+    from scipy.spatial import cKDTree
+    d, _ = cKDTree(s.y[lay.x].T).query(s.y[lay.x].T, k=2)
+    assert d[:, 1].min() > 0.5 * 0.25
+
+
+def test_polar_lattice_refuses_refinement_boxes(tmp_path):
+    scene = tmp_path / "s.toml"
+    scene.write_text('[scene]\nkind = "gas_pocket_2d"\n[geometry]\nlattice = "polar"\n'
+                     '[numerics]\ndx = 0.25\n[refine]\ndx = [0.125]\nx_lo = [0.0]\n'
+                     'x_hi = [2.0]\ny_lo = [0.0]\ny_hi = [2.0]\n')
+    with pytest.raises(InputError, match="geometry.lattice"):
+        load_scene(str(scene))

@@ -53,3 +53,26 @@ def test_convergence_section_table_and_figure(tmp_path):
     for r in runs:
         r.cache["pocket"]["summary"] = {"cycles": 0}
     assert section_pocket_convergence(sweep, runs, figs) is None
+
+
+def test_shape_section_table_and_figure(tmp_path):
+    from sphimpact.report.gas_pocket import section_pocket_shape
+    runs = [_run("p2_dx0.25", 0.25, 2 * P0, {}, -0.11), _run("p10_dx0.25", 0.25, 10 * P0, {}, -0.2)]
+    for k, r in enumerate(runs):
+        r.cache["pocket"]["ref"] = r.scene.case.reference_model(r.scene)
+        r.cache["pocket"]["pocket_radius"] = np.ones(2)
+        r.cache["pocket"]["summary"].update(shape_initial=0.05, shape_initial_mode=16,
+                                            cycle1_shape_max=0.1 * (k + 1), cycle1_shape_mode=8)
+        r.cache["shape"] = (np.array([0.0, 0.5, 1.0]), np.array([0.05, 0.1, 2.0]))
+    sweep = Sweep(path=tmp_path, label="gp", index=pd.DataFrame(), axes=[], runs=runs)
+    figs = _Figures(tmp_path / "out", "gp")
+    html = section_pocket_shape(sweep, runs, figs)
+    assert "pocket_shape.png" in html and (figs.dir / "pocket_shape.png").exists()
+    table = pd.read_csv(figs.dir / "pocket_shape.csv")
+    assert list(table["case"]) == ["p2_dx0.25", "p10_dx0.25"]
+    assert np.allclose(table["cycle1_shape_max"], [0.1, 0.2])
+    assert list(table["cycle1_shape_mode"]) == [8, 8]
+    # runs without snapshots give no section
+    for r in runs:
+        r.cache["shape"] = None
+    assert section_pocket_shape(sweep, runs, figs) is None

@@ -1,6 +1,7 @@
 """The 2D Rayleigh-Plesset pocket model on its own (sphimpact/pocket_theory.py,
 docs/METHOD.md §5.2): its first integral, its linear frequency against an
-independent computation and two limits, its scaling with density."""
+independent computation and two limits, its scaling with density; the
+linear shape-mode equation against exact solutions."""
 from __future__ import annotations
 
 import math
@@ -8,7 +9,8 @@ import math
 import numpy as np
 import pytest
 
-from sphimpact.pocket_theory import Pocket, energy, equilibrium_radius, linear_frequency, solve
+from sphimpact.pocket_theory import (Pocket, cycle_amplification, energy, equilibrium_radius,
+                                     linear_frequency, pocket_shape_mode, shape_mode, solve)
 
 P0 = 1.2 * 343.0 ** 2 / 1.4                  # air of the scene: rho0 c0^2 / gamma
 DEFAULT = Pocket(R0=1.0, S0=5.0, area_tank=20.0 ** 2, rho=1000.0, p_pocket=2 * P0, p0=P0,
@@ -91,3 +93,61 @@ def test_bad_problems_are_refused():
         Pocket(5.0, 1.0, 400.0, 1000.0, 2e5, 1e5, 1.4)
     with pytest.raises(ValueError):
         Pocket(1.0, 12.0, 400.0, 1000.0, 2e5, 1e5, 1.4)   # annulus larger than the tank
+
+
+# ---- shape stability: a'' + 2 (R'/R) a' - (n - 1) (R''/R) a = 0 (METHOD §5.2)
+
+@pytest.mark.parametrize("n", [2, 4, 8])
+def test_shape_mode_on_an_exponential_expansion_is_exact(n):
+    # R = R0 exp(lam t): R'/R = lam, R''/R = lam^2, so a = c1 e^(s1 t) + c2 e^(s2 t)
+    # with s = lam (-1 +- sqrt(n)); a(0) = 1, a'(0) = 0
+    lam, R0 = 3.0, 1.0
+    mode = shape_mode(n, 1.0, lambda t: (R0 * math.exp(lam * t), lam * R0 * math.exp(lam * t),
+                                         lam * lam * R0 * math.exp(lam * t)))
+    s1, s2 = lam * (-1 + math.sqrt(n)), lam * (-1 - math.sqrt(n))
+    c1, c2 = -s2 / (s1 - s2), s1 / (s1 - s2)
+    exact = c1 * np.exp(s1 * mode.t) + c2 * np.exp(s2 * mode.t)
+    # DOP853 at rtol 1e-10 over a growth of up to e^(3 (sqrt 8 - 1)) = 240
+    np.testing.assert_allclose(mode.a, exact, rtol=1e-8)
+
+
+def test_shape_mode_on_a_power_law_collapse_is_exact():
+    # R = R0 (1 - t/tau)^k, k > 1: a collapse decelerated to rest (R'' > 0, as at
+    # the end of a recompression, growing modes): with T = 1 - t/tau the
+    # equation is Euler's, T^2 a_TT + 2k T a_T - (n - 1) k (k - 1) a = 0, a = sum c T^sigma
+    k, tau, n = 1.5, 1.0, 4
+    def radius(t):
+        T = 1 - t / tau
+        return T ** k, -k / tau * T ** (k - 1), k * (k - 1) / tau ** 2 * T ** (k - 2)
+    mode = shape_mode(n, 0.9, radius)
+    b, c = 2 * k - 1, -(n - 1) * k * (k - 1)           # sigma^2 + b sigma + c = 0
+    s1, s2 = (-b + math.sqrt(b * b - 4 * c)) / 2, (-b - math.sqrt(b * b - 4 * c)) / 2
+    # a(0) = 1, a'(0) = 0 (d/dt = -1/tau d/dT at T = 1)
+    c1, c2 = -s2 / (s1 - s2), s1 / (s1 - s2)
+    T = 1 - mode.t / tau
+    np.testing.assert_allclose(mode.a, c1 * T ** s1 + c2 * T ** s2, rtol=1e-8)
+
+
+def test_translation_mode_stays_put_along_the_pocket_motion():
+    # n = 1 is a rigid displacement of the circle: a'' + 2 (R'/R) a' = 0 keeps a = 1
+    mode = pocket_shape_mode(DEFAULT, 1, 1.5)
+    np.testing.assert_allclose(mode.a, 1.0, atol=1e-9)
+    # the co-integrated R(t) is the model's (DOP853, both at rtol 1e-11)
+    sol = solve(DEFAULT, 1.5, n=mode.t.size)
+    np.testing.assert_allclose(mode.R, sol.R, rtol=1e-8)
+
+
+def test_shape_amplification_figures_quoted_in_the_method_document():
+    # growth per cycle of a mode seeded at rest (METHOD §5.2, §8.5): bounded at
+    # 1.1 p0 for the lattice's lowest mode, parametric growth at 2 and 10 p0
+    def amp(pressure, n):
+        pk = Pocket(R0=1.0, S0=5.0, area_tank=400.0, rho=1000.0, p_pocket=pressure * P0, p0=P0,
+                    gamma=1.4)
+        T = solve(pk, 3.0).period
+        return cycle_amplification(pocket_shape_mode(pk, n, 3 * T), T)
+    g11 = amp(1.1, 4)
+    assert max(g11) < 1.3
+    g2 = amp(2.0, 8)
+    assert g2 == pytest.approx([16.004, 511.26, 16348], rel=1e-4)
+    g10 = amp(10.0, 8)
+    assert g10 == pytest.approx([70.47, 9930.9, 1.3996e6], rel=1e-4)
