@@ -37,7 +37,6 @@ class GasPocket2D(Case):
     fixed_phases = ("gas", "liquid", "pocket")
     specs = {**{f"geometry.{k}": LENGTH for k in GEOMETRY},
              "geometry.symmetry": Choice("symmetry", ("quarter", "none")),
-             "geometry.lattice": Choice("lattice", ("cartesian", "polar")),
              "pocket.pressure": positive("pressure", "Pa")}
     scaled_keys = {"pocket.pressure": "pressure"}
     report_sections = (
@@ -64,9 +63,6 @@ class GasPocket2D(Case):
                                                 f"= {0.5 * L!r} m (got {S0!r}): gas surrounds "
                                                 "the liquid disc")
         half = 0.5 * L
-        if geo.get("lattice") == "polar" and "refine" in data:
-            raise err("geometry.lattice", '"polar" builds its own rings: remove the [refine] '
-                                          'table or use lattice = "cartesian"')
         n = round(half / dx)
         if n < 1 or abs(n * dx - half) > 1e-9 * half:
             raise err("numerics.dx", f"must divide half the tank side (geometry.tank_size/2 = "
@@ -104,15 +100,9 @@ class GasPocket2D(Case):
         ig, il, ip = (scene.phases.index(n) for n in ("gas", "liquid", "pocket"))
         R0, S0 = g["pocket_radius"], g["liquid_radius"]
         (lo, _), (hi, _) = box = self.lattice_box(g)
-        if g.get("lattice") == "polar":
-            x, omega, region = polar_lattice(R0, S0, dx, *box, g["symmetry"],
-                                             scene.data["numerics"]["eta"],
-                                             scene.data["numerics"]["renormalization"])
-            phase = np.array([ip, il, ig])[region].astype(np.int64)
-        else:
-            x, omega = scene_lattice(scene, *box, table)   # [refine] boxes
-            r = np.hypot(x[0], x[1])
-            phase = np.where(r < R0, ip, np.where(r < S0, il, ig)).astype(np.int64)
+        x, omega = scene_lattice(scene, *box, table)   # [refine] boxes
+        r = np.hypot(x[0], x[1])
+        phase = np.where(r < R0, ip, np.where(r < S0, il, ig)).astype(np.int64)
         p0 = table[ig, PREF]      # the tank gas' p0 = K
         p = np.where(phase == ip, scene.data["pocket"]["pressure"], p0)
         rho = densities(table, phase, p)
@@ -220,63 +210,6 @@ def _cycles(t, R, pp, ref) -> dict:
     if n:
         out.update({f"{key}_error_worst": v for key, v in worst.items()})
     return out
-
-
-#: Rings of outer gas a polar lattice lays around the liquid disc before the
-#: square lattice takes over (so that the disc's outer surface is a circle too).
-POLAR_GAS_RINGS = 4
-
-
-def polar_lattice(R0, S0, dx, lo, hi, symmetry, eta=1.5, renormalised=True):
-    """Particles on rings (docs/METHOD.md §8.5): the pocket [0, R0], the liquid
-    annulus [R0, S0] and POLAR_GAS_RINGS rings of gas beyond, each region cut
-    into rings of width close to dx with R0 and S0 ring boundaries, so that both
-    surfaces are circles (the square lattice's staircase seeds the pocket's
-    unstable shape modes, METHOD §5.2). Ring [a, b] holds N = round(Theta r_m / w)
-    particles (Theta = pi/2 for the quarter, 2 pi for the whole disc; r_m, w its
-    mid-radius and width) at the angles (j + 1/2) Theta/N (alternate rings shifted
-    by half a spacing in the whole disc) and the radius sqrt((a^2 + b^2)/2) that
-    halves its volume omega = Theta (b^2 - a^2)/(2N). Beyond the rings, the
-    cells of the square lattice whose centres lie outside them, their volumes
-    scaled by one factor so that the volumes tile the domain exactly. Then the
-    gas particles are packed (cases/setup.relax_jumps, only they move: the
-    liquid's rings, and so both surfaces, stay circles): at a uniform pressure
-    the unpacked rings and their seam with the square lattice push the gas
-    at 1 bar (12 % of the 2 p0 pocket's energy E0 lost within 20 ms, against
-    0.1 % on the square lattice). Returns (x, omega, region: 0 pocket,
-    1 liquid, 2 outer gas)."""
-    import numpy as np
-
-    from sphimpact.cases.setup import graded_lattice, relax_jumps
-    quarter = symmetry == "quarter"
-    theta = 0.5 * math.pi if quarter else 2.0 * math.pi
-    r_c = S0 + POLAR_GAS_RINGS * dx
-    if r_c > hi[0] - dx:          # hi[0]: half the tank side (the pocket at the origin)
-        r_c = S0
-    edges = [0.0]
-    for a, b in ((0.0, R0), (R0, S0), (S0, r_c)):
-        k = max(1, round((b - a) / dx)) if b > a else 0
-        edges += list(np.linspace(a, b, k + 1)[1:])
-    xs, om, reg = [], [], []
-    for k in range(len(edges) - 1):
-        a, b = edges[k], edges[k + 1]
-        n = max(1, round(theta * 0.5 * (a + b) / (b - a)))
-        shift = 0.0 if quarter else 0.5 * (k % 2)
-        ang = (np.arange(n) + 0.5 + shift) * theta / n
-        rr = math.sqrt(0.5 * (a * a + b * b))
-        xs.append(np.array([rr * np.cos(ang), rr * np.sin(ang)]))
-        om.append(np.full(n, theta * (b * b - a * a) / (2 * n)))
-        reg.append(np.full(n, 0 if b <= R0 else 1 if b <= S0 else 2))
-    xq, oq = graded_lattice(lo, hi, dx, [])
-    outside = np.hypot(xq[0], xq[1]) >= r_c
-    xq, oq = xq[:, outside], oq[outside]
-    area = float(np.prod(np.asarray(hi) - np.asarray(lo))) - 0.5 * theta * r_c ** 2
-    oq = oq * (area / oq.sum())
-    x, omega = np.hstack(xs + [xq]), np.concatenate(om + [oq])
-    region = np.concatenate(reg + [np.full(oq.size, 2)])
-    x = relax_jumps(x, omega, eta, np.asarray(lo, float), np.asarray(hi, float), renormalised,
-                    movable=region != 1)[0]
-    return x, omega, region
 
 
 #: Shape modes of the pocket's surface measured from the snapshots (METHOD §5.2,

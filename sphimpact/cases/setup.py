@@ -160,7 +160,7 @@ def scene_lattice(scene, lo, hi, table):
 
 
 def relax_jumps(x, omega, eta, lo, hi, renormalised=True, tol=1e-6, max_iter=500,
-                beta=0.3, layers=6.0, max_shift=0.25, movable=None):
+                beta=0.3, layers=6.0, max_shift=0.25):
     """Positions of a graded lattice moved near its resolution jumps until a
     uniform pressure exerts no force on any particle (docs/METHOD.md §2.8).
 
@@ -177,8 +177,7 @@ def relax_jumps(x, omega, eta, lo, hi, renormalised=True, tol=1e-6, max_iter=500
     particle would move more than ``max_shift`` of its spacing (beyond ~1/4
     the 2D square lattice wanders off instead of settling: the best iterate
     is kept);
-    volumes, masses and every other particle stay as built (and the particles
-    outside the boolean mask ``movable``, when given). The faces of
+    volumes, masses and every other particle stay as built. The faces of
     [lo, hi] are mirrors (the walls' ghost particles, physics/walls.py, do
     the same in the run). Returns (x, residual max |h Gamma| over the moved
     particles and their neighbours, largest displacement in units of the
@@ -231,8 +230,6 @@ def relax_jumps(x, omega, eta, lo, hi, renormalised=True, tol=1e-6, max_iter=500
     # the particles near a jump: one of another volume within `layers` supports
     i, j, dv, _ = pairs(x, np.arange(n), layers * reach, layers)
     other = np.abs(omega[j] / omega[i] - 1.0) > 1e-9
-    if movable is not None:
-        other &= np.asarray(movable, bool)[i]
     mov = np.unique(i[other])
     if len(mov) == 0:
         return x, 0.0, 0.0
