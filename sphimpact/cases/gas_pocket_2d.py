@@ -228,20 +228,21 @@ def shape_modes(ds, symmetry: str, modes=SHAPE_MODES):
     R = sqrt(A/pi) (full disc; in a quarter model the mirror images at -theta,
     pi -+ theta make the full sum 4 sum_quarter omega r^n cos(n theta) for even
     n, and zero for odd n, left out). Returns (snapshot times, modes, eps of
-    shape (snapshots, modes)). Linear in the amplitude: once the pocket breaks
-    up (fragments far from the centre) eps exceeds 1 and only says so."""
+    shape (snapshots, modes)). An amplitude while the deformation is small:
+    above 1 it only says that pocket gas lies far outside the circle (weight
+    r^n: the pocket broken up, or pocket-gas particles carried into the liquid)."""
     import numpy as np
     f = AREA_FACTOR[symmetry]
     use = [n for n in modes if symmetry != "quarter" or n % 2 == 0]
     names = [str(n) for n in ds["phase_name"].values]
     k = names.index("pocket")
     times = np.asarray(ds["snapshot_time"].values, dtype=float)
+    # each array read once (a lazily opened run reads the whole variable per access)
+    ph, xs, ys, ws = (np.asarray(ds[v].values) for v in ("phase", "x", "y", "volume"))
     eps = np.full((times.size, len(use)), np.nan)
     for s in range(times.size):
-        sel = np.asarray(ds["phase"].values[s]) == k
-        x = np.asarray(ds["x"].values[s])[sel]
-        y = np.asarray(ds["y"].values[s])[sel]
-        w = np.asarray(ds["volume"].values[s])[sel]
+        sel = ph[s] == k
+        x, y, w = xs[s][sel], ys[s][sel], ws[s][sel]
         R = math.sqrt(f * w.sum() / math.pi)
         z = (x + 1j * y) / R                       # r^n e^(i n theta) = z^n R^n
         for c, n in enumerate(use):

@@ -220,9 +220,11 @@ def section_pocket_shape(sweep: Sweep, runs: list, figs: _Figures) -> str | None
     fig = figs.figure(8.0, 6.0)
     ax_s, ax_t = fig.subplots(2, 1, sharex=True)
     rows = []
+    from matplotlib import colormaps
+    cmap = colormaps["tab10" if len(runs) <= 10 else "tab20"]
     for k, r in enumerate(runs):
         t, e = _shape_series(sweep, r)
-        ax_s.semilogy(t, np.maximum(e, 1e-6), color=f"C{k % 10}", lw=1.2, label=r.name)
+        ax_s.semilogy(t, np.maximum(e, 1e-6), color=cmap(k % cmap.N), lw=1.2, label=r.name)
         s = _series(sweep, r)["summary"]
         rows.append({"case": r.name, "dx_m": r.dx,
                      **{key: s[key] for key in ("shape_initial", "shape_initial_mode",
@@ -255,7 +257,8 @@ def section_pocket_shape(sweep: Sweep, runs: list, figs: _Figures) -> str | None
         "accelerates the liquid outwards, at the start and at every recompression. Top: the "
         "largest relative amplitude |a_n|/R (n = 2&ndash;16; the quarter model's even modes) "
         "of each run's pocket, from the pocket gas' harmonic moments in the snapshots "
-        "(above 1: the pocket has broken up). Bottom: the model's growth of modes seeded at "
+        "(above 1 no longer an amplitude: pocket gas far outside the circle, the pocket "
+        "broken up or its gas carried into the liquid). Bottom: the model's growth of modes seeded at "
         "rest, per initial pocket pressure. The lossless radial model describes a cycle only "
         "while the pocket is still near-circular.</p>",
         figs.save_fig(fig, "pocket_shape", "pocket shape modes",
