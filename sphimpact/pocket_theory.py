@@ -66,8 +66,15 @@ outer free surface at S changes b by a relative (R/S)^(2n)). Where R'' > 0 --
 the gas accelerating the liquid outwards at the start, and decelerating it at
 every recompression -- the heavy liquid is pushed by the light gas and the
 modes grow (Rayleigh-Taylor); the periodic R(t) makes the growth parametric.
-``shape_mode`` integrates it along a prescribed R(t); ``pocket_shape_mode``
-along this module's R(t).
+The liquid's outer surface r = S + b cos(n theta) (the gas outside, potential
+b r^n cos(n theta) inside) obeys, by the same steps,
+
+    b'' + 2 (S'/S) b' + (n + 1) (S''/S) b = 0,
+
+and grows where S'' < 0: while the pocket's expansion is braked and its
+collapse accelerated, the phases in which the pocket's surface is stable.
+``shape_mode`` integrates either along a prescribed motion; ``pocket_shape_mode``
+along this module's R(t) (``surface = "pocket"`` or ``"outer"``).
 """
 from __future__ import annotations
 
@@ -216,20 +223,27 @@ class ShapeMode:
     dense: object = None   # a(t) between the samples (the integrator's dense output)
 
 
-def _shape_rhs(n, R, Rd, Rdd, a, ad):
-    """(a', a'') of a'' + 2 (R'/R) a' - (n - 1) (R''/R) a = 0 (module docstring)."""
-    return ad, -2.0 * Rd / R * ad + (n - 1) * Rdd / R * a
+#: The growth factor of the shape equation per surface: -(n - 1) for the pocket's
+#: (liquid outside), +(n + 1) for the liquid's outer surface (liquid inside).
+SURFACES = {"pocket": lambda n: -(n - 1), "outer": lambda n: n + 1}
+
+
+def _shape_rhs(n, R, Rd, Rdd, a, ad, surface="pocket"):
+    """(a', a'') of a'' + 2 (R'/R) a' + k_n (R''/R) a = 0, k_n = -(n - 1) for the
+    pocket's surface and n + 1 for the outer one (module docstring)."""
+    return ad, -2.0 * Rd / R * ad - SURFACES[surface](n) * Rdd / R * a
 
 
 def shape_mode(n: int, t_end: float, radius, n_out: int = 2001,
-               rtol: float = 1e-10) -> ShapeMode:
-    """Mode n along a prescribed motion: ``radius(t)`` returns (R, R', R'')."""
-    if n < 1:
-        raise ValueError("the mode number n must be >= 1")
+               rtol: float = 1e-10, surface: str = "pocket") -> ShapeMode:
+    """Mode n of a surface (``surface``: "pocket", liquid outside, or "outer",
+    liquid inside) along a prescribed motion: ``radius(t)`` returns (R, R', R'')."""
+    if n < 1 or surface not in SURFACES:
+        raise ValueError("need a mode number n >= 1 and surface 'pocket' or 'outer'")
 
     def rhs(t, y):
         R, Rd, Rdd = radius(t)
-        return _shape_rhs(n, R, Rd, Rdd, y[0], y[1])
+        return _shape_rhs(n, R, Rd, Rdd, y[0], y[1], surface)
 
     def turn(t, y):
         return y[1]
@@ -244,18 +258,22 @@ def shape_mode(n: int, t_end: float, radius, n_out: int = 2001,
 
 
 def pocket_shape_mode(pk: Pocket, n: int, t_end: float, n_out: int = 2001,
-                      rtol: float = 1e-11) -> ShapeMode:
-    """Mode n along the pocket's own R(t) from rest at R0 (integrated together
-    with the Rayleigh-Plesset equation: R'' = (X'' - R'^2)/R, X = R^2/2)."""
-    if n < 1:
-        raise ValueError("the mode number n must be >= 1")
+                      rtol: float = 1e-11, surface: str = "pocket") -> ShapeMode:
+    """Mode n of the pocket's surface (or of the liquid's outer surface,
+    ``surface = "outer"``) along the model's motion from rest at R0, integrated
+    together with the Rayleigh-Plesset equation: with X = R^2/2 and V = X' =
+    R R' = S S', R'' = (V' - R'^2)/R and S'' = (V' - S'^2)/S, S^2 = 2X + B.
+    ``ShapeMode.R`` is the radius of that surface."""
+    if n < 1 or surface not in SURFACES:
+        raise ValueError("need a mode number n >= 1 and surface 'pocket' or 'outer'")
+    B = pk.B if surface == "outer" else 0.0
 
     def rhs(t, y):
         X, V, a, ad = y
         dX, acc = _rhs(t, (X, V), pk)
-        R = math.sqrt(2.0 * X)
+        R = math.sqrt(2.0 * X + B)           # the pocket's radius, or S
         Rd = V / R
-        da, dad = _shape_rhs(n, R, Rd, (acc - Rd * Rd) / R, a, ad)
+        da, dad = _shape_rhs(n, R, Rd, (acc - Rd * Rd) / R, a, ad, surface)
         return [dX, acc, da, dad]
 
     def turn(t, y):
@@ -266,7 +284,7 @@ def pocket_shape_mode(pk: Pocket, n: int, t_end: float, n_out: int = 2001,
                     dense_output=True)
     if not sol.success:
         raise RuntimeError(f"pocket shape mode: {sol.message}")
-    return ShapeMode(n, t, np.sqrt(2.0 * sol.y[0]), sol.y[2], sol.y[3], sol.t_events[0],
+    return ShapeMode(n, t, np.sqrt(2.0 * sol.y[0] + B), sol.y[2], sol.y[3], sol.t_events[0],
                      sol.y_events[0][:, 2], lambda tt: sol.sol(tt)[2])
 
 

@@ -46,6 +46,7 @@ class GasPocket2D(Case):
          "sphimpact.report.gas_pocket:section_pocket_convergence"),
         ("The pocket's shape: where the radial model stops applying (docs/METHOD.md "
          "\u00a75.2)", "sphimpact.report.gas_pocket:section_pocket_shape"),
+        ("Pressure and velocity fields", "sphimpact.report.gas_pocket:section_pocket_fields"),
         ("Void diagnostics", "sphimpact.report.gas_pocket:section_void"),
     )
 
@@ -217,7 +218,7 @@ def _cycles(t, R, pp, ref) -> dict:
 SHAPE_MODES = tuple(range(2, 17))
 
 
-def shape_modes(ds, symmetry: str, modes=SHAPE_MODES):
+def shape_modes(ds, symmetry: str, modes=SHAPE_MODES, surface: str = "pocket"):
     """Relative amplitudes eps_n = |a_n|/R of the pocket surface r(theta) = R +
     sum_n a_n cos(n (theta - theta_n)) in every snapshot, from the pocket gas'
     harmonic moments (r^n e^(i n theta) is harmonic, so the interior adds
@@ -230,18 +231,21 @@ def shape_modes(ds, symmetry: str, modes=SHAPE_MODES):
     n, and zero for odd n, left out). Returns (snapshot times, modes, eps of
     shape (snapshots, modes)). An amplitude while the deformation is small:
     above 1 it only says that pocket gas lies far outside the circle (weight
-    r^n: the pocket broken up, or pocket-gas particles carried into the liquid)."""
+    r^n: the pocket broken up, or pocket-gas particles carried into the liquid).
+    ``surface = "outer"``: the liquid disc's outer surface, from the moments of
+    the pocket and the liquid together (the disc r < S(theta); the annulus'
+    inner contribution is the pocket's, which the pocket gas adds back)."""
     import numpy as np
     f = AREA_FACTOR[symmetry]
     use = [n for n in modes if symmetry != "quarter" or n % 2 == 0]
     names = [str(n) for n in ds["phase_name"].values]
-    k = names.index("pocket")
+    inside = [names.index("pocket")] + ([names.index("liquid")] if surface == "outer" else [])
     times = np.asarray(ds["snapshot_time"].values, dtype=float)
     # each array read once (a lazily opened run reads the whole variable per access)
     ph, xs, ys, ws = (np.asarray(ds[v].values) for v in ("phase", "x", "y", "volume"))
     eps = np.full((times.size, len(use)), np.nan)
     for s in range(times.size):
-        sel = ph[s] == k
+        sel = np.isin(ph[s], inside)
         x, y, w = xs[s][sel], ys[s][sel], ws[s][sel]
         R = math.sqrt(f * w.sum() / math.pi)
         z = (x + 1j * y) / R                       # r^n e^(i n theta) = z^n R^n
@@ -257,21 +261,24 @@ def _shape_summary(ds, symmetry, t, R) -> dict:
     """The pocket's shape per cycle (METHOD §8.5): the largest relative mode
     amplitude eps_n over the snapshots of each cycle (between the radius'
     minima, as ``_cycles``) and its mode number; the initial one (the
-    lattice's seed)."""
+    lattice's seed); the same for the liquid's outer surface (``outer_shape``)."""
     import numpy as np
     from sphimpact.workflow.analysis import extrema
     if "snapshot_time" not in ds or "volume" not in ds or ds["snapshot_time"].size == 0:
         return {}
-    times, use, eps = shape_modes(ds, symmetry)
-    out = {"shape_initial": float(eps[0].max()), "shape_initial_mode": int(use[int(eps[0].argmax())])}
+    out = {}
     mins = [0] + extrema(R, -1)
-    for c in range(min(N_CYCLES, len(mins) - 1)):
-        m = (times >= t[mins[c]]) & (times <= t[mins[c + 1]])
-        if m.any():
-            e = eps[m]
-            s, n = np.unravel_index(int(np.argmax(e)), e.shape)
-            out[f"cycle{c + 1}_shape_max"] = float(e[s, n])
-            out[f"cycle{c + 1}_shape_mode"] = int(use[n])
+    for surface, tag in (("pocket", "shape"), ("outer", "outer_shape")):
+        times, use, eps = shape_modes(ds, symmetry, surface=surface)
+        out[f"{tag}_initial"] = float(eps[0].max())
+        out[f"{tag}_initial_mode"] = int(use[int(eps[0].argmax())])
+        for c in range(min(N_CYCLES, len(mins) - 1)):
+            m = (times >= t[mins[c]]) & (times <= t[mins[c + 1]])
+            if m.any():
+                e = eps[m]
+                s, n = np.unravel_index(int(np.argmax(e)), e.shape)
+                out[f"cycle{c + 1}_{tag}_max"] = float(e[s, n])
+                out[f"cycle{c + 1}_{tag}_mode"] = int(use[n])
     return out
 
 

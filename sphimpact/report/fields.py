@@ -53,16 +53,30 @@ def snapshot_times(path) -> np.ndarray:
         ds.close()
 
 
-def _mirrored(snap: dict, mirror_x: bool) -> dict:
-    if not mirror_x:
-        return snap
-    out = dict(snap)
-    for v in ("y", "v", "p", "phase", "volume"):
-        if v in snap:
-            out[v] = np.concatenate((snap[v], snap[v]))
-    out["x"] = np.concatenate((snap["x"], -snap["x"]))
-    out["u"] = np.concatenate((snap["u"], -snap["u"]))
-    return out
+def _mirrored(snap: dict, mirror_x: bool, mirror_y: bool = False) -> dict:
+    """The snapshot with its mirror images x -> -x (mirror_x) and y -> -y
+    (mirror_y; both: the four quadrants of a quarter model)."""
+    for on, (c, w) in ((mirror_x, ("x", "u")), (mirror_y, ("y", "v"))):
+        if not on:
+            continue
+        out = dict(snap)
+        for v in ("x", "y", "u", "v", "p", "phase", "volume"):
+            if v in snap:
+                out[v] = np.concatenate((snap[v], -snap[v] if v in (c, w) else snap[v]))
+        snap = out
+    return snap
+
+
+def merge_into_gas(snap: dict, name: str = "pocket") -> dict:
+    """The snapshot with phase ``name`` (a gas marked as a phase of its own, e.g.
+    an entrapped pocket) drawn as the gas: the pictures know liquid and gas."""
+    names = snap["phase_names"]
+    if name in names and "gas" in names:
+        snap = dict(snap)
+        ph = np.asarray(snap["phase"]).copy()
+        ph[ph == names.index(name)] = names.index("gas")
+        snap["phase"] = ph
+    return snap
 
 
 def _liquid_mask(snap: dict) -> np.ndarray:
@@ -184,7 +198,7 @@ def animation(figs, name: str, path, ks: list[int], p0: float, box, dx: float, m
     if not manim.writers.is_available("pillow"):
         return ('<p class="note">Animation skipped: matplotlib has no GIF writer here '
                 '(Pillow missing).</p>')
-    snaps = [_mirrored(load_snapshot(path, k), mirror_x) for k in ks]
+    snaps = [merge_into_gas(_mirrored(load_snapshot(path, k), mirror_x)) for k in ks]
     lim = scales(snaps, p0)
     x0, x1, y0, y1 = box
     panel_w = 3.4
@@ -242,10 +256,10 @@ def nearest(times: np.ndarray, wanted) -> list[int]:
     return out
 
 
-def mirrored_snapshot(path, k: int, mirror_x: bool) -> dict:
-    return _mirrored(load_snapshot(path, k), mirror_x)
+def mirrored_snapshot(path, k: int, mirror_x: bool, mirror_y: bool = False) -> dict:
+    return _mirrored(load_snapshot(path, k), mirror_x, mirror_y)
 
 
 __all__ = ["field_figure", "animation", "frames_in", "nearest", "mirrored_snapshot",
            "snapshot_times", "load_snapshot", "scales", "draw", "interface_line",
-           "marker_sizes"]
+           "marker_sizes", "merge_into_gas"]

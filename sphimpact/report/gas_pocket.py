@@ -11,6 +11,9 @@
   against time (``gas_pocket_2d.shape_modes``), beside the linear theory's
   growth of a mode seeded at rest (``pocket_theory.pocket_shape_mode``): where
   the radial model stops describing the later cycles;
+* snapshots coloured by gauge pressure and speed (report/fields.py), the
+  quarter model drawn with its mirror images, per initial pressure for its
+  finest run at the model's turning points;
 * void diagnostics: void-flagged particles, the global volume balance and
   the minimum filling ratio against time (any kind's runs: the wave impact
   uses it too).
@@ -206,8 +209,10 @@ def _shape_series(sweep: Sweep, run):
     return out
 
 
-#: Modes whose linear growth the shape section draws (METHOD §5.2).
+#: Modes whose linear growth the shape section draws (METHOD §5.2): the pocket's
+#: surface, and one of the liquid's outer surface.
 SHAPE_THEORY_MODES = (4, 8, 16)
+OUTER_THEORY_MODE = 16
 
 
 def section_pocket_shape(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
@@ -231,6 +236,9 @@ def section_pocket_shape(sweep: Sweep, runs: list, figs: _Figures) -> str | None
                                                 "cycle1_shape_max", "cycle1_shape_mode",
                                                 "cycle2_shape_max", "cycle2_shape_mode",
                                                 "cycle3_shape_max", "cycle3_shape_mode",
+                                                "cycle1_outer_shape_max",
+                                                "cycle2_outer_shape_max",
+                                                "cycle3_outer_shape_max",
                                                 "R_max_error_worst",
                                                 "p_pocket_min_error_worst") if key in s}})
     t_end = max(float(_shape_series(sweep, r)[0][-1]) for r in runs)
@@ -241,6 +249,9 @@ def section_pocket_shape(sweep: Sweep, runs: list, figs: _Figures) -> str | None
             m = pocket_shape_mode(pk, n, t_end, n_out=3001)
             ax_t.semilogy(m.t, np.maximum(np.abs(m.a), 1e-3), color=f"C{k % 10}", ls=ls, lw=1.0,
                           label=f"{pr:g} p0, n = {n}")
+        m = pocket_shape_mode(pk, OUTER_THEORY_MODE, t_end, n_out=3001, surface="outer")
+        ax_t.semilogy(m.t, np.maximum(np.abs(m.a), 1e-3), color=f"C{k % 10}", ls="-.", lw=1.4,
+                      label=f"{pr:g} p0, outer, n = {OUTER_THEORY_MODE}")
     ax_s.axhline(1.0, color="0.5", lw=0.8, ls=":")
     ax_s.set_ylabel("SPH: largest |a_n|/R", fontsize=8)
     ax_t.set_ylabel("model: |a_n(t)|/a_n(0)", fontsize=8)
@@ -259,8 +270,11 @@ def section_pocket_shape(sweep: Sweep, runs: list, figs: _Figures) -> str | None
         "of each run's pocket, from the pocket gas' harmonic moments in the snapshots "
         "(above 1 no longer an amplitude: pocket gas far outside the circle, the pocket "
         "broken up or its gas carried into the liquid). Bottom: the model's growth of modes seeded at "
-        "rest, per initial pocket pressure. The lossless radial model describes a cycle only "
-        "while the pocket is still near-circular.</p>",
+        "rest, per initial pocket pressure (dash-dot: the liquid's outer surface, "
+        "b&#776; + 2(S&#775;/S)b&#775; + (n + 1)(S&#776;/S)b = 0, unstable where the disc's "
+        "motion is braked; the table's &lsquo;outer&rsquo; columns measure it as the pocket's). "
+        "The lossless radial model describes a cycle only while both surfaces are still "
+        "near-circular.</p>",
         figs.save_fig(fig, "pocket_shape", "pocket shape modes",
                       "Largest relative shape-mode amplitude of the SPH pocket (top) and the "
                       "linear theory's growth of a mode seeded at rest (bottom)."),
@@ -269,8 +283,66 @@ def section_pocket_shape(sweep: Sweep, runs: list, figs: _Figures) -> str | None
                             "shape_initial_mode": "n", "cycle1_shape_max": "cycle 1",
                             "cycle1_shape_mode": "n", "cycle2_shape_max": "cycle 2",
                             "cycle2_shape_mode": "n", "cycle3_shape_max": "cycle 3",
-                            "cycle3_shape_mode": "n", "R_max_error_worst": "R max worst",
+                            "cycle3_shape_mode": "n", "cycle1_outer_shape_max": "outer 1",
+                            "cycle2_outer_shape_max": "outer 2",
+                            "cycle3_outer_shape_max": "outer 3",
+                            "R_max_error_worst": "R max worst",
                             "p_pocket_min_error_worst": "p worst"})])
+
+
+#: Instants of the field figures, in periods of the model: the start, the first largest
+#: radius, the first recompression, the second largest radius, the third.
+FIELD_PERIODS = (0.0, 0.5, 1.0, 1.5, 2.5)
+
+
+def _field_runs(runs: list) -> list:
+    """Per initial pocket pressure, its finest run (ties: the most remedies)."""
+    best = {}
+    for r in runs:
+        key = round(r.scene.get("pocket.pressure") / r.p0, 6)
+        rank = (r.dx, -len(remedy(r.scene).split(" + ")) if remedy(r.scene) != "none" else 0)
+        if key not in best or rank < best[key][0]:
+            best[key] = (rank, r)
+    return [best[k][1] for k in sorted(best)]
+
+
+def section_pocket_fields(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
+    from sphimpact.pocket_theory import solve
+    from sphimpact.report.fields import (field_figure, merge_into_gas, mirrored_snapshot,
+                                         nearest, snapshot_times)
+    runs = [r for r in runs if "pocket_radius" in _series(sweep, r)]
+    out = []
+    for r in _field_runs(runs):
+        path = sweep.path / str(r.row["file"])
+        st = snapshot_times(path)
+        if st.size == 0:
+            continue
+        pk = _series(sweep, r)["ref"]
+        ref = solve(pk, max(float(st[-1]), 1e-9))
+        half = float(pk.S(ref.R_max)) + 0.5 if np.isfinite(ref.R_max) else float(pk.S0) + 0.5
+        quarter = r.scene.get("geometry.symmetry") == "quarter"
+        wanted = [f * ref.period for f in FIELD_PERIODS if f * ref.period <= st[-1] + 1e-9]
+        ks = nearest(st, wanted)
+        snaps = [merge_into_gas(mirrored_snapshot(path, k, quarter, quarter)) for k in ks]
+        when = ", ".join(f"{st[k]:.3f}" for k in ks)
+        name = "pocket_fields_" + "".join(c if c.isalnum() else "_" for c in r.name)
+        out.append(field_figure(
+            figs, name, snaps, r.p0, (-half, half, -half, half), r.dx,
+            f"{r.name}: gauge pressure (top) and speed (bottom), dx = {r.dx:g} m",
+            f"{_esc(r.name)}: gauge pressure and speed at t = {when} s (the model's start, "
+            "largest radius, recompression, ...), liquid and gas on separate colour scales, "
+            "interface in black.", f"{r.name} pressure and velocity fields"))
+    if not out:
+        return None
+    return "\n".join(["<p>Particles of each initial pressure's finest run coloured by gauge "
+                      "pressure p &minus; p0 (top; one diverging scale for the liquid, one for "
+                      "the gases) and by speed (bottom), at the stored snapshots nearest the "
+                      "model's turning points (0, &frac12;, 1, 1&frac12; and 2&frac12; "
+                      "periods: start, largest radius, recompression, ...); the quarter model "
+                      "is drawn with its mirror images, the pocket gas with the tank's gas. "
+                      "Black: the gas&ndash;liquid interface. A pocket that breaks up (10 p0 "
+                      "after its first recompression, docs/METHOD.md &sect;8.5) shows liquid "
+                      "jets into it.</p>"] + out)
 
 
 def section_void(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
@@ -317,4 +389,4 @@ def section_void(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
 
 
 __all__ = ["section_pocket", "section_pocket_convergence", "section_pocket_shape",
-           "section_void"]
+           "section_pocket_fields", "section_void"]

@@ -301,8 +301,8 @@ def section_resolution(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
 
 
 def section_fields(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
-    from sphimpact.report.fields import (animation, field_figure, frames_in, mirrored_snapshot,
-                                         nearest, snapshot_times)
+    from sphimpact.report.fields import (animation, field_figure, frames_in, merge_into_gas,
+                                         mirrored_snapshot, nearest, snapshot_times)
     sel = [r for r in runs if r.law == "none"]
     if not sel:
         return None
@@ -324,7 +324,7 @@ def section_fields(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
         box = (L - 1.25 * top, L, 0.0, top)
         title = _variant_title(sweep, r)
         ks = nearest(st, FIELD_TIMES)
-        snaps = [_merge_pocket(mirrored_snapshot(path, k, False)) for k in ks]
+        snaps = [merge_into_gas(mirrored_snapshot(path, k, False)) for k in ks]
         out.append(field_figure(
             figs, f"wave_fields_{_slug(r.name)}", snaps, r.p0, box, r.dx,
             f"{title}: gauge pressure (top) and speed (bottom), dx = {r.dx:g} m",
@@ -336,17 +336,6 @@ def section_fields(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
             out.append(animation(figs, f"wave_animation_{_slug(r.name)}", path, window, r.p0,
                                  box, r.dx, False, f"{title}: closure and first oscillation"))
     return "\n".join(out) if len(out) > 1 else '<p class="note">No particle snapshots stored.</p>'
-
-
-def _merge_pocket(snap: dict) -> dict:
-    """Draw the pocket marker phase as gas (report/fields.py knows liquid and gas)."""
-    names = snap["phase_names"]
-    if "pocket" in names and "gas" in names:
-        snap = dict(snap)
-        ph = np.asarray(snap["phase"]).copy()
-        ph[ph == names.index("pocket")] = names.index("gas")
-        snap["phase"] = ph
-    return snap
 
 
 __all__ = ["section_traces", "section_scaling", "section_wall", "section_resolution",

@@ -324,3 +324,21 @@ def test_pocket_stays_circular_through_the_first_cycle(cycle):
     s = sc.case.summary(ds, sc)
     assert 0.0 < s["shape_initial"] < 0.1
     assert s["cycle1_shape_max"] < 0.2
+
+
+def test_outer_shape_modes_see_the_disc_not_the_pocket():
+    from sphimpact.cases.gas_pocket_2d import shape_modes
+    eps = 0.01
+    ds = _shape_dataset(lambda t: 1.3 * (1 + eps * np.cos(8 * t)), 0.5 * math.pi, nr=600)
+    r = np.hypot(ds["x"].values, ds["y"].values)
+    ds["phase"].values[...] = np.where(r < 0.5, 2, 1)     # a circular pocket in the liquid
+    _, modes, outer = shape_modes(ds, "quarter", surface="outer")
+    _, _, inner = shape_modes(ds, "quarter")
+    got = dict(zip(modes, outer[0]))
+    assert got[8] == pytest.approx(eps, rel=0.01)          # the disc's surface
+    # n = 16 holds mode 8's square, (n + 1)/4 eps^2 = 4.25 eps^2 (second order); none else
+    assert got[16] < 5 * eps ** 2
+    assert max(v for n, v in got.items() if n not in (8, 16)) < 1e-3 * eps
+    # the pocket is a circle cut from the grid, whose radial cells (1.3/600 m) make a
+    # staircase of up to 2.2e-3 m on r = 0.5 m: its modes are below that, not 8's
+    assert inner.max() < 4.4e-3 and inner.max() < got[8]

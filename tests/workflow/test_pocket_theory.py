@@ -151,3 +151,35 @@ def test_shape_amplification_figures_quoted_in_the_method_document():
     assert g2 == pytest.approx([16.004, 511.26, 16348], rel=1e-4)
     g10 = amp(10.0, 8)
     assert g10 == pytest.approx([70.47, 9930.9, 1.3996e6], rel=1e-4)
+
+
+def test_outer_surface_mode_on_an_exponential_expansion_is_exact():
+    # liquid inside: b'' + 2 lam b' + (n + 1) lam^2 b = 0 for S = S0 e^(lam t): a damped
+    # oscillation, s = lam (-1 +- i sqrt n): b = e^(-lam t) (cos wt + (lam/w) sin wt)
+    lam, n = 2.0, 8
+    mode = shape_mode(n, 1.0, lambda t: (5 * math.exp(lam * t), 5 * lam * math.exp(lam * t),
+                                         5 * lam * lam * math.exp(lam * t)), surface="outer")
+    w = lam * math.sqrt(n)
+    exact = np.exp(-lam * mode.t) * (np.cos(w * mode.t) + lam / w * np.sin(w * mode.t))
+    np.testing.assert_allclose(mode.a, exact, atol=1e-9)
+
+
+def test_outer_surface_grows_where_the_disc_is_braked():
+    # S = S0 (1 + t/tau)^k, 0 < k < 1: S'' < 0 (an expansion braked), Euler's equation
+    # T^2 b_TT + 2k T b_T + (n + 1) k (k - 1) b = 0 with T = 1 + t/tau: growing roots
+    k, tau, n = 0.5, 0.2, 8
+    mode = shape_mode(n, 1.0, lambda t: ((1 + t / tau) ** k, k / tau * (1 + t / tau) ** (k - 1),
+                                         k * (k - 1) / tau ** 2 * (1 + t / tau) ** (k - 2)),
+                      surface="outer")
+    b, c = 2 * k - 1, (n + 1) * k * (k - 1)
+    s1, s2 = (-b + math.sqrt(b * b - 4 * c)) / 2, (-b - math.sqrt(b * b - 4 * c)) / 2
+    c1, c2 = -s2 / (s1 - s2), s1 / (s1 - s2)
+    T = 1 + mode.t / tau
+    np.testing.assert_allclose(mode.a, c1 * T ** s1 + c2 * T ** s2, rtol=1e-8)
+    assert mode.a[-1] > 2.0
+    # along the pocket's motion: the outer surface's radius is S = sqrt(R^2 + B)
+    m = pocket_shape_mode(DEFAULT, 8, 0.6, surface="outer")
+    np.testing.assert_allclose(m.R, np.sqrt(solve(DEFAULT, 0.6, n=m.t.size).R ** 2 + DEFAULT.B),
+                               rtol=1e-8)
+    with pytest.raises(ValueError):
+        pocket_shape_mode(DEFAULT, 8, 0.6, surface="inner")
