@@ -28,6 +28,13 @@ from sphimpact.report.builder import Sweep
 from sphimpact.report.common import _esc, _Figures, _html_table
 
 
+def _run_colours(n: int) -> list:
+    """n distinguishable line colours: tab10 up to 10 runs, tab20 beyond."""
+    from matplotlib import colormaps
+    cmap = colormaps["tab10" if n <= 10 else "tab20"]
+    return [cmap(k % cmap.N) for k in range(n)]
+
+
 #: The void diagnostics a run records (docs/METHOD.md §3.4); filling_min_bulk
 #: (away from walls and the interface) is absent from older runs.
 VOID_SERIES = ("void_particles", "void_fraction", "filling_min", "filling_min_bulk")
@@ -76,9 +83,10 @@ def section_pocket(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
     fig = figs.figure(8.0, 5.6)
     ax_r, ax_p = fig.subplots(2, 1, sharex=True)
     rows = []
+    colours = _run_colours(len(runs))
     for k, r in enumerate(runs):
         d = _series(sweep, r)
-        colour = f"C{k % 10}"
+        colour = colours[k]
         ref = solve(d["ref"], float(d["time"][-1]), n=1501)
         ax_r.plot(d["time"], d["pocket_radius"], color=colour, lw=1.6, label=f"{r.name} (SPH)")
         ax_r.plot(ref.t, ref.R, color=colour, ls="--", lw=1.0, label=f"{r.name} (model)")
@@ -225,11 +233,10 @@ def section_pocket_shape(sweep: Sweep, runs: list, figs: _Figures) -> str | None
     fig = figs.figure(8.0, 6.0)
     ax_s, ax_t = fig.subplots(2, 1, sharex=True)
     rows = []
-    from matplotlib import colormaps
-    cmap = colormaps["tab10" if len(runs) <= 10 else "tab20"]
+    colours = _run_colours(len(runs))
     for k, r in enumerate(runs):
         t, e = _shape_series(sweep, r)
-        ax_s.semilogy(t, np.maximum(e, 1e-6), color=cmap(k % cmap.N), lw=1.2, label=r.name)
+        ax_s.semilogy(t, np.maximum(e, 1e-6), color=colours[k], lw=1.2, label=r.name)
         s = _series(sweep, r)["summary"]
         rows.append({"case": r.name, "dx_m": r.dx,
                      **{key: s[key] for key in ("shape_initial", "shape_initial_mode",
@@ -352,14 +359,15 @@ def section_void(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
     fig = figs.figure(8.0, 6.0)
     axs = fig.subplots(3, 1, sharex=True)
     rows = []
+    colours = _run_colours(len(runs))
     for k, r in enumerate(runs):
         d = _void_series(sweep, r)
         for ax, v in zip(axs, ("void_particles", "void_fraction", "filling_min")):
-            ax.plot(d["time"], d[v], color=f"C{k % 10}", lw=1.2, label=r.name if v ==
+            ax.plot(d["time"], d[v], color=colours[k], lw=1.2, label=r.name if v ==
                     "void_particles" else None)
         bulk = d.get("filling_min_bulk")
         if bulk is not None:
-            axs[2].plot(d["time"], bulk, color=f"C{k % 10}", lw=0.9, ls="--")
+            axs[2].plot(d["time"], bulk, color=colours[k], lw=0.9, ls="--")
         rows.append({"case": r.name, "void_particles_max": float(np.nanmax(d["void_particles"])),
                      "void_fraction_max": float(np.nanmax(np.abs(d["void_fraction"]))),
                      "filling_min": float(np.nanmin(d["filling_min"])),
