@@ -234,27 +234,34 @@ def _shape_rhs(n, R, Rd, Rdd, a, ad, surface="pocket"):
     return ad, -2.0 * Rd / R * ad - SURFACES[surface](n) * Rdd / R * a
 
 
+def _mode_solution(n, surface, rhs, y0, ia, t_end, n_out, rtol, atol, radius) -> ShapeMode:
+    """Integrate ``rhs`` from ``y0`` (the mode's a, a' at rows ia, ia + 1) with
+    DOP853 on n_out samples of [0, t_end], the extrema of a by the event a' = 0
+    and the dense output kept; ``radius(sol)``: the surface's radius at the
+    samples."""
+    if n < 1 or surface not in SURFACES:
+        raise ValueError("need a mode number n >= 1 and surface 'pocket' or 'outer'")
+
+    def turn(t, y):
+        return y[ia + 1]
+    t = np.linspace(0.0, t_end, n_out)
+    sol = solve_ivp(rhs, (0.0, t_end), y0, method="DOP853", t_eval=t, rtol=rtol, atol=atol,
+                    events=turn, dense_output=True)
+    if not sol.success:
+        raise RuntimeError(f"shape mode: {sol.message}")
+    return ShapeMode(n, t, radius(sol), sol.y[ia], sol.y[ia + 1], sol.t_events[0],
+                     sol.y_events[0][:, ia], lambda tt: sol.sol(tt)[ia])
+
+
 def shape_mode(n: int, t_end: float, radius, n_out: int = 2001,
                rtol: float = 1e-10, surface: str = "pocket") -> ShapeMode:
     """Mode n of a surface (``surface``: "pocket", liquid outside, or "outer",
     liquid inside) along a prescribed motion: ``radius(t)`` returns (R, R', R'')."""
-    if n < 1 or surface not in SURFACES:
-        raise ValueError("need a mode number n >= 1 and surface 'pocket' or 'outer'")
-
     def rhs(t, y):
         R, Rd, Rdd = radius(t)
         return _shape_rhs(n, R, Rd, Rdd, y[0], y[1], surface)
-
-    def turn(t, y):
-        return y[1]
-    t = np.linspace(0.0, t_end, n_out)
-    sol = solve_ivp(rhs, (0.0, t_end), [1.0, 0.0], method="DOP853", t_eval=t,
-                    rtol=rtol, atol=1e-12, events=turn, dense_output=True)
-    if not sol.success:
-        raise RuntimeError(f"shape mode: {sol.message}")
-    R = np.array([radius(ti)[0] for ti in t])
-    return ShapeMode(n, t, R, sol.y[0], sol.y[1], sol.t_events[0], sol.y_events[0][:, 0],
-                     lambda tt: sol.sol(tt)[0])
+    return _mode_solution(n, surface, rhs, [1.0, 0.0], 0, t_end, n_out, rtol, 1e-12,
+                          lambda sol: np.array([radius(ti)[0] for ti in sol.t]))
 
 
 def pocket_shape_mode(pk: Pocket, n: int, t_end: float, n_out: int = 2001,
@@ -264,8 +271,6 @@ def pocket_shape_mode(pk: Pocket, n: int, t_end: float, n_out: int = 2001,
     together with the Rayleigh-Plesset equation: with X = R^2/2 and V = X' =
     R R' = S S', R'' = (V' - R'^2)/R and S'' = (V' - S'^2)/S, S^2 = 2X + B.
     ``ShapeMode.R`` is the radius of that surface."""
-    if n < 1 or surface not in SURFACES:
-        raise ValueError("need a mode number n >= 1 and surface 'pocket' or 'outer'")
     B = pk.B if surface == "outer" else 0.0
 
     def rhs(t, y):
@@ -275,17 +280,8 @@ def pocket_shape_mode(pk: Pocket, n: int, t_end: float, n_out: int = 2001,
         Rd = V / R
         da, dad = _shape_rhs(n, R, Rd, (acc - Rd * Rd) / R, a, ad, surface)
         return [dX, acc, da, dad]
-
-    def turn(t, y):
-        return y[3]
-    t = np.linspace(0.0, t_end, n_out)
-    sol = solve_ivp(rhs, (0.0, t_end), [0.5 * pk.R0 ** 2, 0.0, 1.0, 0.0], method="DOP853",
-                    t_eval=t, rtol=rtol, atol=1e-14 * pk.R0 ** 2, events=turn,
-                    dense_output=True)
-    if not sol.success:
-        raise RuntimeError(f"pocket shape mode: {sol.message}")
-    return ShapeMode(n, t, np.sqrt(2.0 * sol.y[0] + B), sol.y[2], sol.y[3], sol.t_events[0],
-                     sol.y_events[0][:, 2], lambda tt: sol.sol(tt)[2])
+    return _mode_solution(n, surface, rhs, [0.5 * pk.R0 ** 2, 0.0, 1.0, 0.0], 2, t_end, n_out,
+                          rtol, 1e-14 * pk.R0 ** 2, lambda sol: np.sqrt(2.0 * sol.y[0] + B))
 
 
 def cycle_amplification(mode: ShapeMode, period: float) -> list[float]:

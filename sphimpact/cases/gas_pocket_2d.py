@@ -179,6 +179,13 @@ class GasPocket2D(Case):
         return out
 
 
+def cycle_minima(R) -> list[int]:
+    """Indices of the radius' minima that bound the cycles, the first at t = 0
+    (the pocket starts compressed)."""
+    from sphimpact.workflow.analysis import extrema
+    return [0] + extrema(R, -1)
+
+
 #: Cycles of the pocket the summary compares one by one with the lossless model
 #: (issue 14's acceptance is over three full oscillations).
 N_CYCLES = 3
@@ -192,8 +199,7 @@ def _cycles(t, R, pp, ref) -> dict:
     the worst error over the complete cycles. The model is lossless, so the
     errors grow cycle by cycle with the scheme's damping."""
     import numpy as np
-    from sphimpact.workflow.analysis import extrema
-    mins = [0] + extrema(R, -1)
+    mins = cycle_minima(R)
     out = {}
     worst = {"R_max": 0.0, "p_pocket_min": 0.0, "period": 0.0}
     n = 0
@@ -218,7 +224,17 @@ def _cycles(t, R, pp, ref) -> dict:
 SHAPE_MODES = tuple(range(2, 17))
 
 
-def shape_modes(ds, symmetry: str, modes=SHAPE_MODES, surface: str = "pocket"):
+def snapshot_geometry(ds) -> dict:
+    """What the shape moments read of a run's snapshots, each variable read once
+    (a lazily opened run reads the whole variable per access)."""
+    import numpy as np
+    out = {v: np.asarray(ds[v].values) for v in ("phase", "x", "y", "volume")}
+    out["times"] = np.asarray(ds["snapshot_time"].values, dtype=float)
+    out["names"] = [str(n) for n in ds["phase_name"].values]
+    return out
+
+
+def shape_modes(ds, symmetry: str, modes=SHAPE_MODES, surface: str = "pocket", snaps=None):
     """Relative amplitudes eps_n = |a_n|/R of the pocket surface r(theta) = R +
     sum_n a_n cos(n (theta - theta_n)) in every snapshot, from the pocket gas'
     harmonic moments (r^n e^(i n theta) is harmonic, so the interior adds
@@ -234,15 +250,15 @@ def shape_modes(ds, symmetry: str, modes=SHAPE_MODES, surface: str = "pocket"):
     r^n: the pocket broken up, or pocket-gas particles carried into the liquid).
     ``surface = "outer"``: the liquid disc's outer surface, from the moments of
     the pocket and the liquid together (the disc r < S(theta); the annulus'
-    inner contribution is the pocket's, which the pocket gas adds back)."""
+    inner contribution is the pocket's, which the pocket gas adds back).
+    ``snaps``: the run's ``snapshot_geometry`` when already read."""
     import numpy as np
+    g = snapshot_geometry(ds) if snaps is None else snaps
     f = AREA_FACTOR[symmetry]
     use = [n for n in modes if symmetry != "quarter" or n % 2 == 0]
-    names = [str(n) for n in ds["phase_name"].values]
+    names, times = g["names"], g["times"]
     inside = [names.index("pocket")] + ([names.index("liquid")] if surface == "outer" else [])
-    times = np.asarray(ds["snapshot_time"].values, dtype=float)
-    # each array read once (a lazily opened run reads the whole variable per access)
-    ph, xs, ys, ws = (np.asarray(ds[v].values) for v in ("phase", "x", "y", "volume"))
+    ph, xs, ys, ws = g["phase"], g["x"], g["y"], g["volume"]
     eps = np.full((times.size, len(use)), np.nan)
     for s in range(times.size):
         sel = np.isin(ph[s], inside)
@@ -259,17 +275,17 @@ def shape_modes(ds, symmetry: str, modes=SHAPE_MODES, surface: str = "pocket"):
 
 def _shape_summary(ds, symmetry, t, R) -> dict:
     """The pocket's shape per cycle (METHOD §8.5): the largest relative mode
-    amplitude eps_n over the snapshots of each cycle (between the radius'
-    minima, as ``_cycles``) and its mode number; the initial one (the
+    amplitude eps_n over the snapshots of each cycle (``cycle_minima``, as
+    ``_cycles``) and its mode number; the initial one (the
     lattice's seed); the same for the liquid's outer surface (``outer_shape``)."""
     import numpy as np
-    from sphimpact.workflow.analysis import extrema
     if "snapshot_time" not in ds or "volume" not in ds or ds["snapshot_time"].size == 0:
         return {}
     out = {}
-    mins = [0] + extrema(R, -1)
+    mins = cycle_minima(R)
+    snaps = snapshot_geometry(ds)
     for surface, tag in (("pocket", "shape"), ("outer", "outer_shape")):
-        times, use, eps = shape_modes(ds, symmetry, surface=surface)
+        times, use, eps = shape_modes(ds, symmetry, surface=surface, snaps=snaps)
         out[f"{tag}_initial"] = float(eps[0].max())
         out[f"{tag}_initial_mode"] = int(use[int(eps[0].argmax())])
         for c in range(min(N_CYCLES, len(mins) - 1)):

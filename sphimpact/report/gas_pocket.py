@@ -41,18 +41,23 @@ VOID_SERIES = ("void_particles", "void_fraction", "filling_min", "filling_min_bu
 
 
 def _series(sweep: Sweep, run) -> dict:
-    """The run's pocket and void series (cached on the run)."""
+    """The run's pocket and void series, its summary and, for a gas-pocket run with
+    snapshots, its shape series (snapshot times, largest eps_n over the modes;
+    ``gas_pocket_2d.shape_modes``): one read of the file (the summary reads the
+    snapshots too), cached on the run."""
     if "pocket" in run.cache:
         return run.cache["pocket"]
     from sphimpact.io.store import read_run
-    ds = read_run(sweep.path / str(run.row["file"]), load=False)   # the series, not the snapshots
-    try:
-        d = {v: np.asarray(ds[v].values, dtype=float)
-             for v in ("time", "pocket_radius", "pocket_pressure") + VOID_SERIES if v in ds}
-        d["ref"] = run.scene.case.reference_model(run.scene, ds)
-        d["summary"] = run.scene.case.summary(ds, run.scene)
-    finally:
-        ds.close()
+    ds = read_run(sweep.path / str(run.row["file"]))
+    d = {v: np.asarray(ds[v].values, dtype=float)
+         for v in ("time", "pocket_radius", "pocket_pressure") + VOID_SERIES if v in ds}
+    d["ref"] = run.scene.case.reference_model(run.scene, ds)
+    d["summary"] = run.scene.case.summary(ds, run.scene)
+    d["shape"] = None
+    if "pocket_radius" in ds and "volume" in ds and "snapshot_time" in ds:
+        from sphimpact.cases.gas_pocket_2d import shape_modes
+        t, _, eps = shape_modes(ds, run.scene.get("geometry.symmetry"))
+        d["shape"] = (t, eps.max(axis=1))
     run.cache["pocket"] = d
     return d
 
@@ -126,14 +131,24 @@ def section_pocket(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
     return "\n".join(out)
 
 
-def remedy(scene) -> str:
+def remedies(scene) -> list[str]:
     """The anti-void / anti-damping remedies a gas-pocket scene uses."""
     liquid = scene.data["phases"]["liquid"]
     names = [n for key, n in (("p_cavitation", "cavitation floor"),
                               ("dissipation_limiter", "low dissipation")) if key in liquid]
     if scene.data["numerics"].get("wall_muscl", False):
         names.append("MUSCL wall pairs")
-    return " + ".join(names) or "none"
+    return names
+
+
+def remedy(scene) -> str:
+    """The remedies as one label ("none" without any)."""
+    return " + ".join(remedies(scene)) or "none"
+
+
+def _pressure_ratio(run) -> float:
+    """The run's initial pocket pressure in units of its p0."""
+    return run.scene.get("pocket.pressure") / run.p0
 
 
 _WORST = (("R_max_error_worst", "R max", "-"), ("p_pocket_min_error_worst", "p at R max", "--"),
@@ -146,7 +161,7 @@ def section_pocket_convergence(sweep: Sweep, runs: list, figs: _Figures) -> str 
         s = _series(sweep, r).get("summary", {})
         if s.get("cycles", 0) < 1:
             continue
-        rows.append({"pocket_p0": r.scene.get("pocket.pressure") / r.p0, "remedy": remedy(r.scene),
+        rows.append({"pocket_p0": _pressure_ratio(r), "remedy": remedy(r.scene),
                      "dx_m": r.dx, "cycles": s["cycles"],
                      **{k: s[k] for k, _, _ in _WORST},
                      **{k: v for k, v in s.items() if k.startswith("cycle") and
@@ -199,23 +214,18 @@ def section_pocket_convergence(sweep: Sweep, runs: list, figs: _Figures) -> str 
 
 
 def _shape_series(sweep: Sweep, run):
-    """(snapshot times, largest eps_n over the modes) of a gas-pocket run (cached)."""
-    if "shape" in run.cache:
-        return run.cache["shape"]
-    from sphimpact.cases.gas_pocket_2d import shape_modes
-    from sphimpact.io.store import read_run
-    ds = read_run(sweep.path / str(run.row["file"]))
-    try:
-        if "volume" not in ds or "snapshot_time" not in ds:
-            out = None
-        else:
-            t, _, eps = shape_modes(ds, run.scene.get("geometry.symmetry"))
-            out = (t, eps.max(axis=1))
-    finally:
-        ds.close()
-    run.cache["shape"] = out
-    return out
+    """(snapshot times, largest eps_n over the modes) of a gas-pocket run, or None."""
+    if "shape" not in run.cache:
+        run.cache["shape"] = _series(sweep, run).get("shape")
+    return run.cache["shape"]
 
+
+#: The shape table's summary columns and their headers.
+SHAPE_COLUMNS = {"shape_initial": "initial", "shape_initial_mode": "n",
+                 **{k: v for c in (1, 2, 3) for k, v in
+                    ((f"cycle{c}_shape_max", f"cycle {c}"), (f"cycle{c}_shape_mode", "n"))},
+                 **{f"cycle{c}_outer_shape_max": f"outer {c}" for c in (1, 2, 3)},
+                 "R_max_error_worst": "R max worst", "p_pocket_min_error_worst": "p worst"}
 
 #: Modes whose linear growth the shape section draws (METHOD §5.2): the pocket's
 #: surface, and one of the liquid's outer surface.
@@ -229,7 +239,7 @@ def section_pocket_shape(sweep: Sweep, runs: list, figs: _Figures) -> str | None
             and _shape_series(sweep, r) is not None]
     if not runs:
         return None
-    pressures = sorted({r.scene.get("pocket.pressure") / r.p0 for r in runs})
+    pressures = sorted({_pressure_ratio(r) for r in runs})
     fig = figs.figure(8.0, 6.0)
     ax_s, ax_t = fig.subplots(2, 1, sharex=True)
     rows = []
@@ -239,18 +249,10 @@ def section_pocket_shape(sweep: Sweep, runs: list, figs: _Figures) -> str | None
         ax_s.semilogy(t, np.maximum(e, 1e-6), color=colours[k], lw=1.2, label=r.name)
         s = _series(sweep, r)["summary"]
         rows.append({"case": r.name, "dx_m": r.dx,
-                     **{key: s[key] for key in ("shape_initial", "shape_initial_mode",
-                                                "cycle1_shape_max", "cycle1_shape_mode",
-                                                "cycle2_shape_max", "cycle2_shape_mode",
-                                                "cycle3_shape_max", "cycle3_shape_mode",
-                                                "cycle1_outer_shape_max",
-                                                "cycle2_outer_shape_max",
-                                                "cycle3_outer_shape_max",
-                                                "R_max_error_worst",
-                                                "p_pocket_min_error_worst") if key in s}})
+                     **{key: s[key] for key in SHAPE_COLUMNS if key in s}})
     t_end = max(float(_shape_series(sweep, r)[0][-1]) for r in runs)
     for k, pr in enumerate(pressures):
-        run = next(r for r in runs if r.scene.get("pocket.pressure") / r.p0 == pr)
+        run = next(r for r in runs if _pressure_ratio(r) == pr)
         pk = _series(sweep, run)["ref"]
         for ls, n in zip(("-", "--", ":"), SHAPE_THEORY_MODES):
             m = pocket_shape_mode(pk, n, t_end, n_out=3001)
@@ -286,15 +288,7 @@ def section_pocket_shape(sweep: Sweep, runs: list, figs: _Figures) -> str | None
                       "Largest relative shape-mode amplitude of the SPH pocket (top) and the "
                       "linear theory's growth of a mode seeded at rest (bottom)."),
         f'<p><a href="{_esc(rel)}">pocket_shape.csv</a>:</p>',
-        _html_table(table, {"case": "case", "dx_m": "dx [m]", "shape_initial": "initial",
-                            "shape_initial_mode": "n", "cycle1_shape_max": "cycle 1",
-                            "cycle1_shape_mode": "n", "cycle2_shape_max": "cycle 2",
-                            "cycle2_shape_mode": "n", "cycle3_shape_max": "cycle 3",
-                            "cycle3_shape_mode": "n", "cycle1_outer_shape_max": "outer 1",
-                            "cycle2_outer_shape_max": "outer 2",
-                            "cycle3_outer_shape_max": "outer 3",
-                            "R_max_error_worst": "R max worst",
-                            "p_pocket_min_error_worst": "p worst"})])
+        _html_table(table, {"case": "case", "dx_m": "dx [m]", **SHAPE_COLUMNS})])
 
 
 #: Instants of the field figures, in periods of the model: the start, the first largest
@@ -306,8 +300,8 @@ def _field_runs(runs: list) -> list:
     """Per initial pocket pressure, its finest run (ties: the most remedies)."""
     best = {}
     for r in runs:
-        key = round(r.scene.get("pocket.pressure") / r.p0, 6)
-        rank = (r.dx, -len(remedy(r.scene).split(" + ")) if remedy(r.scene) != "none" else 0)
+        key = round(_pressure_ratio(r), 6)
+        rank = (r.dx, -len(remedies(r.scene)))
         if key not in best or rank < best[key][0]:
             best[key] = (rank, r)
     return [best[k][1] for k in sorted(best)]
