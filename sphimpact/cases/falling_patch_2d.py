@@ -33,6 +33,8 @@ class FallingPatch2D(Case):
         ("Filling ratio and conservation", "sphimpact.report.falling_patch:section_filling"),
         ("Convergence of the bottom-centre peak (docs/METHOD.md \u00a78.2)",
          "sphimpact.report.falling_patch:section_convergence"),
+        ("Cost of accuracy: differences from the finest run against wall time",
+         "sphimpact.report.falling_patch:section_cost"),
     )
 
     def check(self, data):
@@ -133,7 +135,9 @@ class FallingPatch2D(Case):
         v_04: interface velocity on the centre line at 0.4 s full-scale time
         (0.4/sqrt(lambda) model scale) and its error against free fall; rise
         time of the bottom-centre pressure (10 % of its maximum); gauge peak and
-        its time; pulse width at half maximum; the gas layer left under the
+        its time; pulse width at half maximum; the pulse's impulse, the integral
+        of p - p0 dt above a quarter of the peak (analysis.pulse_impulse, Pa s);
+        the gas layer left under the
         liquid at the centre line at the end (interface height and gas particles
         below it); gas particles inside the liquid bulk at the end
         (analysis.gas_in_liquid); the minimum filling ratio; the largest
@@ -142,7 +146,8 @@ class FallingPatch2D(Case):
             return {}
         import numpy as np
 
-        from sphimpact.workflow.analysis import gas_in_liquid, pulse_width, rise_time
+        from sphimpact.workflow.analysis import (gas_in_liquid, pulse_impulse, pulse_width,
+                                                 rise_time)
         lam = 1.0 / scene.get("scene.scale")
         g = scene.get("scene.gravity")
         t = ds["time"].values
@@ -159,6 +164,7 @@ class FallingPatch2D(Case):
         row["peak_gauge_Pa"] = float(p[k] - p0)
         row["t_peak"] = float(t[k])
         row["pulse_width"] = pulse_width(t, p, p0)
+        row["impulse"] = pulse_impulse(t, p, p0)
         row["interface_height_end"] = float(zi[-1])
         ph = ds["phase"].values[-1]
         xs, ys = ds["x"].values[-1], ds["y"].values[-1]

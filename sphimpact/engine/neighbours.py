@@ -255,24 +255,16 @@ def cell_sort(x, xg, lo, inv_w, ncell):
 
 
 @njit(cache=True)
-def build_neighbour_list(x, h, phase, gsrc, gwall, xg, skin, cap, nbuild):
-    """New neighbour list (build number nbuild) at positions x (fluid) and xg
-    (the ghosts listed in gsrc/gwall, see walls.ghost_list): the candidate
-    pairs within h_i + h_j + skin (cell grid of cell size 2 h_max + skin),
-    stable-partitioned by class, and the stage work arrays. cap: expected
-    number of candidates (0: unknown)."""
-    d = x.shape[0]
+def ghost_props(x, h, phase, gsrc, skin):
+    """h and phase of each ghost (its source's), and the cell size of the
+    search, 2 h_max + skin."""
     n = x.shape[1]
     ng = gsrc.shape[0]
-    nt = n + ng
     hg = np.empty(ng)
     gph = np.empty(ng, np.int64)
     for g in range(ng):
         hg[g] = h[gsrc[g]]
         gph[g] = phase[gsrc[g]]
-    if cap <= 0:
-        cap = 8 * (n + ng)
-    cb = np.zeros(5, np.int64)
     hmax = 0.0
     for i in range(n):
         if h[i] > hmax:
@@ -280,11 +272,29 @@ def build_neighbour_list(x, h, phase, gsrc, gwall, xg, skin, cap, nbuild):
     for g in range(ng):
         if hg[g] > hmax:
             hmax = hg[g]
-    cs = 2.0 * hmax + skin          # >= every pair cut-off h_i + h_j + skin
+    return hg, gph, 2.0 * hmax + skin     # cell size >= every pair cut-off h_i + h_j + skin
+
+
+@njit(cache=True)
+def sorted_points(x, h, phase, gsrc, xg, skin):
+    """The points of a build (fluid x, then the ghosts xg) sorted by cell of
+    the search grid (cell size 2 h_max + skin): (phase of each ghost, cells per
+    axis, cell of each point, start slot of each cell, the points in slot order,
+    and their coordinates, h and phase in slot order)."""
+    hg, gph, cs = ghost_props(x, h, phase, gsrc, skin)
     lo, inv_w, ncell = cell_grid(x, xg, cs)
     cell_of, cell_start, qs = cell_sort(x, xg, lo, inv_w, ncell)
-    # points sorted by cell: coordinates, h, tag (phase), contiguous
-    # (the cells of one row along axis 0 are one slot range)
+    xs, hs, ts = slot_arrays(x, h, phase, xg, hg, gph, qs)
+    return gph, ncell, cell_of, cell_start, qs, xs, hs, ts
+
+
+@njit(cache=True)
+def slot_arrays(x, h, phase, xg, hg, gph, qs):
+    """Coordinates, h and tag (phase) of the points in slot (cell) order,
+    contiguous: the cells of one row along axis 0 are one slot range."""
+    d = x.shape[0]
+    n = x.shape[1]
+    nt = qs.shape[0]
     xs = np.empty((d, nt))
     hs = np.empty(nt)
     ts = np.empty(nt, np.int64)
@@ -300,94 +310,94 @@ def build_neighbour_list(x, h, phase, gsrc, gwall, xg, skin, cap, nbuild):
                 xs[a, slot] = xg[a, q - n]
             hs[slot] = hg[q - n]
             ts[slot] = gph[q - n]
-    # One scan into a growable buffer, with a class code per candidate:
-    # 0 SAME, 1 WALL same phase, 2 WALL other phase, 3 MIXED. Half stencil:
-    # every point (fluid or ghost, in slot order) looks at the later points of
-    # its own row of 3 cells (along axis 0) and at the whole rows with a larger
-    # row index, so each pair is tested once (ghost-ghost pairs are dropped);
-    # a pair is stored (min, max) of the point indices, i.e. i < j for fluid
-    # pairs and (fluid, ghost) for wall pairs. No branches: every point of
-    # the rows is tested and written, the count advances for a candidate.
-    if cap < 16:
-        cap = 16
-    bi = np.empty(cap, np.int64)
-    bj = np.empty(cap, np.int64)
-    bc = np.empty(cap, np.int64)
-    nc = 0
+    return xs, hs, ts
+
+
+@njit(cache=True, inline="always")
+def stencil_rows(sp, qs, cell_of, cell_start, ncell, cc, rlo, rhi):
+    """The slot ranges [rlo[r], rhi[r]) point sp tests (half stencil: the later
+    points of its own row of 3 cells along axis 0, the whole rows with a larger
+    row index); returns (number of ranges, points in them)."""
+    d = ncell.shape[0]
     nrow = 3 ** (d - 1)
-    cc = np.empty(d, np.int64)
-    rlo = np.empty(nrow, np.int64)
-    rhi = np.empty(nrow, np.int64)
-    xp = np.empty(d)
-    for sp in range(nt):
-        qp = qs[sp]
-        rem = cell_of[qp]
-        for a in range(d):
-            cc[a] = rem % ncell[a]
-            rem //= ncell[a]
-        own = cell_of[qp] - cc[0]          # index of the row's first cell
-        c0hi = cc[0] + 1 if cc[0] + 1 < ncell[0] else ncell[0] - 1
-        c0lo = cc[0] - 1 if cc[0] > 0 else 0
-        nr = 0
-        need = 0
-        for s in range(nrow):
-            t = s
-            idx = 0
-            stride = ncell[0]
-            ok = True
-            for a in range(1, d):
-                ca = cc[a] + (t % 3) - 1
-                t //= 3
-                if ca < 0 or ca >= ncell[a]:
-                    ok = False
-                    break
-                idx += ca * stride
-                stride *= ncell[a]
-            if not ok or idx < own:
-                continue
-            rlo[nr] = sp + 1 if idx == own else cell_start[idx + c0lo]
-            rhi[nr] = cell_start[idx + c0hi + 1]
-            need += rhi[nr] - rlo[nr]
-            nr += 1
-        if nc + need > bi.shape[0]:
-            m = max(2 * bi.shape[0], nc + need)
-            nbi = np.empty(m, np.int64)
-            nbj = np.empty(m, np.int64)
-            nbc = np.empty(m, np.int64)
-            for q2 in range(nc):
-                nbi[q2] = bi[q2]
-                nbj[q2] = bj[q2]
-                nbc[q2] = bc[q2]
-            bi = nbi
-            bj = nbj
-            bc = nbc
-        for a in range(d):
-            xp[a] = xs[a, sp]
-        hp = hs[sp] + skin
-        tp = ts[sp]
-        gp = np.int64(qp >= n)
-        for r in range(nr):
-            for sq in range(rlo[r], rhi[r]):
-                qq = qs[sq]
-                r2 = 0.0
-                for a in range(d):
-                    dxa = xs[a, sq] - xp[a]
-                    r2 += dxa * dxa
-                rc = hp + hs[sq]
-                gq = np.int64(qq >= n)
-                lo_q = min(qp, qq)
-                hi_q = max(qp, qq)
-                wall = gp | gq
-                other = np.int64(ts[sq] != tp)
-                bi[nc] = lo_q
-                bj[nc] = hi_q - n * wall
-                bc[nc] = wall * (1 + other) + (1 - wall) * 3 * other
-                nc += np.int64(r2 < rc * rc) & (1 - (gp & gq))
-    # stable partition SAME | WALL same phase | WALL other phase | MIXED
+    qp = qs[sp]
+    rem = cell_of[qp]
+    for a in range(d):
+        cc[a] = rem % ncell[a]
+        rem //= ncell[a]
+    own = cell_of[qp] - cc[0]          # index of the row's first cell
+    c0hi = cc[0] + 1 if cc[0] + 1 < ncell[0] else ncell[0] - 1
+    c0lo = cc[0] - 1 if cc[0] > 0 else 0
+    nr = 0
+    need = 0
+    for s in range(nrow):
+        t = s
+        idx = 0
+        stride = ncell[0]
+        ok = True
+        for a in range(1, d):
+            ca = cc[a] + (t % 3) - 1
+            t //= 3
+            if ca < 0 or ca >= ncell[a]:
+                ok = False
+                break
+            idx += ca * stride
+            stride *= ncell[a]
+        if not ok or idx < own:
+            continue
+        rlo[nr] = sp + 1 if idx == own else cell_start[idx + c0lo]
+        rhi[nr] = cell_start[idx + c0hi + 1]
+        need += rhi[nr] - rlo[nr]
+        nr += 1
+    return nr, need
+
+
+@njit(cache=True, inline="always")
+def scan_point(sp, nr, rlo, rhi, qs, xs, hs, ts, skin, n, xp, bi, bj, bc, nc):
+    """Test point sp against the points of its stencil ranges and append the
+    candidates to (bi, bj, bc) from nc (room for every tested point is the
+    caller's); returns the new count. A pair is stored (min, max) of the point
+    indices, i.e. i < j for fluid pairs and (fluid, ghost) for wall pairs, with
+    its class code 0 SAME, 1 WALL same phase, 2 WALL other phase, 3 MIXED;
+    ghost-ghost pairs are dropped. No branches: every point of the ranges is
+    tested and written, the count advances for a candidate."""
+    d = xs.shape[0]
+    qp = qs[sp]
+    for a in range(d):
+        xp[a] = xs[a, sp]
+    hp = hs[sp] + skin
+    tp = ts[sp]
+    gp = np.int64(qp >= n)
+    for r in range(nr):
+        for sq in range(rlo[r], rhi[r]):
+            qq = qs[sq]
+            r2 = 0.0
+            for a in range(d):
+                dxa = xs[a, sq] - xp[a]
+                r2 += dxa * dxa
+            rc = hp + hs[sq]
+            gq = np.int64(qq >= n)
+            lo_q = min(qp, qq)
+            hi_q = max(qp, qq)
+            wall = gp | gq
+            other = np.int64(ts[sq] != tp)
+            bi[nc] = lo_q
+            bj[nc] = hi_q - n * wall
+            bc[nc] = wall * (1 + other) + (1 - wall) * 3 * other
+            nc += np.int64(r2 < rc * rc) & (1 - (gp & gq))
+    return nc
+
+
+@njit(cache=True)
+def finish_list(x, h, gsrc, gwall, gph, skin, nbuild, bi, bj, bc, nc):
+    """The NeighbourList of nc scanned candidates: stable-partitioned
+    SAME | WALL same phase | WALL other phase | MIXED, and the stage work arrays."""
+    d = x.shape[0]
+    ng = gsrc.shape[0]
+    cb = np.zeros(5, np.int64)
     counts = np.zeros(4, np.int64)
     for k in range(nc):
         counts[bc[k]] += 1
-    # stable partition SAME | WALL same phase | WALL other phase | MIXED
     for c in range(4):
         cb[c + 1] = cb[c] + counts[c]
     cij = np.empty((2, nc), np.int64)
@@ -408,6 +418,50 @@ def build_neighbour_list(x, h, phase, gsrc, gwall, xg, skin, cap, nbuild):
                          np.empty((d, ng)), np.empty((d, ng)), np.empty((d, ng)),
                          np.zeros(ng, np.int8))
 
+
+@njit(cache=True)
+def build_neighbour_list(x, h, phase, gsrc, gwall, xg, skin, cap, nbuild):
+    """New neighbour list (build number nbuild) at positions x (fluid) and xg
+    (the ghosts listed in gsrc/gwall, see walls.ghost_list): the candidate
+    pairs within h_i + h_j + skin (cell grid of cell size 2 h_max + skin),
+    stable-partitioned by class, and the stage work arrays. cap: expected
+    number of candidates (0: unknown). One scan over the points in slot order
+    into a growable buffer (threads.build_neighbour_list_threaded: the same
+    scan on chunks of slots, the same list)."""
+    d = x.shape[0]
+    n = x.shape[1]
+    ng = gsrc.shape[0]
+    nt = n + ng
+    gph, ncell, cell_of, cell_start, qs, xs, hs, ts = sorted_points(x, h, phase, gsrc, xg, skin)
+    if cap <= 0:
+        cap = 8 * nt
+    if cap < 16:
+        cap = 16
+    bi = np.empty(cap, np.int64)
+    bj = np.empty(cap, np.int64)
+    bc = np.empty(cap, np.int64)
+    nc = 0
+    nrow = 3 ** (d - 1)
+    cc = np.empty(d, np.int64)
+    rlo = np.empty(nrow, np.int64)
+    rhi = np.empty(nrow, np.int64)
+    xp = np.empty(d)
+    for sp in range(nt):
+        nr, need = stencil_rows(sp, qs, cell_of, cell_start, ncell, cc, rlo, rhi)
+        if nc + need > bi.shape[0]:
+            m = max(2 * bi.shape[0], nc + need)
+            nbi = np.empty(m, np.int64)
+            nbj = np.empty(m, np.int64)
+            nbc = np.empty(m, np.int64)
+            for q2 in range(nc):
+                nbi[q2] = bi[q2]
+                nbj[q2] = bj[q2]
+                nbc[q2] = bc[q2]
+            bi = nbi
+            bj = nbj
+            bc = nbc
+        nc = scan_point(sp, nr, rlo, rhi, qs, xs, hs, ts, skin, n, xp, bi, bj, bc, nc)
+    return finish_list(x, h, gsrc, gwall, gph, skin, nbuild, bi, bj, bc, nc)
 
 
 # ---------------------------------------------------------------------------

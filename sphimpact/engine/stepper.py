@@ -87,7 +87,8 @@ from sphimpact.engine.rk import acoustic_time_step, rk_update, stage_state
 from sphimpact.engine.state import particle_fields, primitives, start_derivative
 from sphimpact.engine.threads import (geometry_threaded, pair_vectors_threaded,
                                       reduce_particles, reduce_rows, same_phase_threaded,
-                                      shifting_threaded, sums_threaded, thread_count)
+                                      shifting_threaded, sums_threaded, thread_count,
+                                      build_neighbour_list_threaded)
 from sphimpact.jit import variant
 from sphimpact.physics import fluxes as F
 from sphimpact.physics.effects import SWITCH_NAMES, effect_index, key_index
@@ -325,8 +326,13 @@ def stepper(sw: Switches):
                     if SPRING:
                         par.spring.walls_build[:] = walls
                     ncand = nl.cand.shape[1]
-                    nl = build_neighbour_list(x, h, phase, gsrc, gw, xg, skin,
-                                              ncand + ncand // 4, nl.builds[0] + 1)
+                    ntb = thread_count(0, ncand, par.nthr, par.nthr)
+                    if ntb == 1:
+                        nl = build_neighbour_list(x, h, phase, gsrc, gw, xg, skin,
+                                                  ncand + ncand // 4, nl.builds[0] + 1)
+                    else:
+                        nl = build_neighbour_list_threaded(ntb, x, h, phase, gsrc, gw, xg, skin,
+                                                           ncand + ncand // 4, nl.builds[0] + 1)
                     if STRUCT:      # the fluid particles each boundary particle may meet
                         list_pairs(par.structure, x, x.shape[1], SUPPORT * hmax + skin)
                 cij = nl.cand

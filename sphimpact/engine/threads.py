@@ -14,6 +14,10 @@ exactly as in the serial loop; only the summation order changes, so the
 result equals the serial one to round-off, and it is the same bit for bit for
 a given thread count (static chunks, fixed reduction order).
 
+The neighbour search (``build_neighbour_list_threaded``) scans contiguous
+chunks of the cell-sorted points into per-chunk buffers and joins them in
+chunk order: the candidate list is the serial build's, bit for bit.
+
 Passes that write per pair only (the pair geometry, the renormalised pair
 vectors) need no copies: ``geometry_threaded`` counts what each chunk of
 candidates keeps and then writes each chunk from its offset, so every pair
@@ -27,7 +31,8 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from sphimpact.engine.neighbours import count_kept, fluid_pair_geometry
+from sphimpact.engine.neighbours import (count_kept, finish_list, fluid_pair_geometry,
+                                         scan_point, sorted_points, stencil_rows)
 from sphimpact.engine.state import particle_fields
 from sphimpact.physics.fluxes import same_phase
 from sphimpact.physics.muscl import same_phase_sums_fluid
@@ -153,3 +158,68 @@ def shifting_threaded(nt, tbuf, k0, k1, pi, pj, rr, ee, ff, h, omega, dtag):
         g = tbuf[th, :d]
         g[:, :] = 0.0
         shifting_gradient_same(a, b, pi, pj, rr, ee, ff, h, omega, g, dtag)
+
+
+@njit(cache=True, parallel=True)
+def _scan_chunks(nt, slots, qs, cell_of, cell_start, ncell, xs, hs, ts, skin, n, bi, bj, bc,
+                 counts):
+    """The candidate scan of neighbours.build_neighbour_list on nt chunks of
+    the slots [0, slots), chunk th into row th of (bi, bj, bc) (its count in
+    counts[th], -1 when the row is too short)."""
+    d = xs.shape[0]
+    capt = bi.shape[1]
+    for th in prange(nt):
+        s0, s1 = chunk(th, nt, 0, slots)
+        nrow = 3 ** (d - 1)
+        cc = np.empty(d, np.int64)
+        rlo = np.empty(nrow, np.int64)
+        rhi = np.empty(nrow, np.int64)
+        xp = np.empty(d)
+        nc = 0
+        for sp in range(s0, s1):
+            nr, need = stencil_rows(sp, qs, cell_of, cell_start, ncell, cc, rlo, rhi)
+            if nc + need > capt:
+                nc = -1
+                break
+            nc = scan_point(sp, nr, rlo, rhi, qs, xs, hs, ts, skin, n, xp, bi[th], bj[th],
+                            bc[th], nc)
+        counts[th] = nc
+
+
+@njit(cache=True)
+def build_neighbour_list_threaded(nt, x, h, phase, gsrc, gwall, xg, skin, cap, nbuild):
+    """neighbours.build_neighbour_list with the candidate scan on nt threads
+    (the cell sort and the class partition stay serial). Each chunk of slots
+    scans into its own buffer row of ~1.5 cap/nt entries (doubled and the scan
+    repeated if a chunk runs out); the rows joined in chunk order are the serial
+    scan's candidates in the serial order, so the list is the serial one bit
+    for bit."""
+    n = x.shape[1]
+    ng = gsrc.shape[0]
+    slots = n + ng
+    gph, ncell, cell_of, cell_start, qs, xs, hs, ts = sorted_points(x, h, phase, gsrc, xg, skin)
+    if cap <= 0:
+        cap = 8 * slots
+    capt = (3 * cap) // (2 * nt) + 1024
+    counts = np.empty(nt, np.int64)
+    while True:
+        bi = np.empty((nt, capt), np.int64)
+        bj = np.empty((nt, capt), np.int64)
+        bc = np.empty((nt, capt), np.int64)
+        _scan_chunks(nt, slots, qs, cell_of, cell_start, ncell, xs, hs, ts, skin, n, bi, bj,
+                     bc, counts)
+        if counts.min() >= 0:
+            break
+        capt *= 2
+    nc = counts.sum()
+    ai = np.empty(nc, np.int64)
+    aj = np.empty(nc, np.int64)
+    ac = np.empty(nc, np.int64)
+    k = 0
+    for th in range(nt):
+        for q in range(counts[th]):
+            ai[k] = bi[th, q]
+            aj[k] = bj[th, q]
+            ac[k] = bc[th, q]
+            k += 1
+    return finish_list(x, h, gsrc, gwall, gph, skin, nbuild, ai, aj, ac, nc)

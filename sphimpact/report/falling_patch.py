@@ -18,7 +18,10 @@ sqrt(lambda), lengths x lambda, gauge pressures x lambda rho_l,fs/rho_l,ms.
 * minimum filling ratio (void cavities), phase-mass error, gas in and
   under the liquid at the end;
 * convergence of the peak and its time with dx, when runs differ only
-  by dx.
+  by dx;
+* the cost of accuracy (issue 13): the peak, the pulse's impulse and the
+  rise time against the group's finest run, against wall time, with the
+  Pareto front (report/cost.section_cost_finest).
 
 The run metrics shown (v at 0.4 s, gas in and under the liquid, ...) are
 the index.csv columns of ``FallingPatch2D.summary`` (cases/falling_patch_2d.py).
@@ -31,6 +34,7 @@ import numpy as np
 import pandas as pd
 
 from sphimpact.report.builder import RunData, Sweep
+from sphimpact.report.cost import section_cost_finest
 from sphimpact.report.common import (LAW_LABEL, LAW_ORDER, _axis_name, _case_title, _cmap,
                                      _convergence_groups, _esc, _Figures, _first_pos, _fmt,
                                      _full_scale, _html_table, _pct, _slug, _variant_key,
@@ -44,6 +48,12 @@ PATCH_T_CHECK = 0.4
 #: convergence section says "not converged".
 PATCH_CONVERGED = 0.05
 _GAS_COLOUR, _LIQUID_COLOUR = "#9ecae1", "#08519c"
+#: Metrics of the cost section: (index column, label, how the difference is taken).
+#: The rise time is compared in units of the finest run's pulse width (its
+#: absolute value, ~0.53 s, is mostly the fall).
+PATCH_COST_METRICS = (("peak_gauge_Pa", "peak difference", "rel"),
+                      ("impulse", "impulse difference", "rel"),
+                      ("rise_time", "rise-time difference / pulse width", ("width", "pulse_width")))
 #: Full-scale instants of the field pictures, s: gas squeezed out under the
 #: falling patch, free-fall touch-down (0.553 s), the bottom-pressure peak
 #: (~0.57 s at dx = 0.1 m) and the gas jets after it. [choice: the instants
@@ -687,3 +697,8 @@ def section_fields(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
             out.append(animation(figs, f"patch_animation_{_slug(r.name)}", path, window, r.p0,
                                  box, r.dx, sym, f"{title}: impact"))
     return "\n".join(out) if len(out) > 1 else '<p class="note">No particle snapshots stored.</p>'
+
+
+def section_cost(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
+    """Peak, impulse and rise time against the finest run, against wall time."""
+    return section_cost_finest(sweep, runs, figs, PATCH_COST_METRICS)

@@ -149,10 +149,9 @@ def rise_time(time, pressure, p0, fraction=0.1):
     return float(np.asarray(time)[k])
 
 
-def pulse_width(time, pressure, p0, fraction=0.5):
-    """Duration of the first pulse above ``fraction`` of the maximum gauge pressure
-    (contiguous around the maximum)."""
-    t = np.asarray(time)
+def pulse_bounds(time, pressure, p0, fraction=0.5):
+    """Indices (a, b) of the samples bounding the first pulse: the contiguous run
+    of samples around the maximum whose gauge pressure is >= ``fraction`` of it."""
     gauge = np.asarray(pressure) - p0
     k = int(np.argmax(gauge))
     above = gauge >= fraction * gauge[k]
@@ -160,9 +159,31 @@ def pulse_width(time, pressure, p0, fraction=0.5):
     while a > 0 and above[a - 1]:
         a -= 1
     b = k
-    while b < len(t) - 1 and above[b + 1]:
+    while b < len(gauge) - 1 and above[b + 1]:
         b += 1
+    return a, b
+
+
+def pulse_width(time, pressure, p0, fraction=0.5):
+    """Duration of the first pulse above ``fraction`` of the maximum gauge pressure
+    (contiguous around the maximum)."""
+    t = np.asarray(time)
+    a, b = pulse_bounds(time, pressure, p0, fraction)
     return float(t[b] - t[a])
+
+
+def pulse_impulse(time, pressure, p0, fraction=0.25):
+    """Impulse of the first pulse, the integral of p - p0 dt (trapezoidal rule)
+    over the contiguous samples around the maximum above ``fraction`` of it.
+
+    [choice] fraction 0.25: above the level the trace settles to after the
+    pulse (the falling patch's hydrostatic head, ~13 % of the peak at its
+    coarsest spacing), so the window closes; below it the integral would run
+    on into the hydrostatic plateau."""
+    t = np.asarray(time)
+    gauge = np.asarray(pressure) - p0
+    a, b = pulse_bounds(time, pressure, p0, fraction)
+    return float(np.trapezoid(gauge[a:b + 1], t[a:b + 1])) if b > a else 0.0
 
 
 def dominant_frequency(time, pressure, t_from, t_to=None):

@@ -246,7 +246,8 @@ def test_coarse_r1(coarse_r1):
 
 
 def test_trace_helpers_on_synthetic_signals():
-    from sphimpact.workflow.analysis import dominant_frequency, pulse_width, rise_time
+    from sphimpact.workflow.analysis import (dominant_frequency, pulse_impulse, pulse_width,
+                                             rise_time)
     t = np.linspace(0.0, 2.0, 20001)
     # Gaussian pulse: 10 % of the peak is reached at t0 - sigma sqrt(2 ln 10), the
     # half maximum lasts 2 sigma sqrt(2 ln 2) (exact, to the sampling step 1e-4)
@@ -254,6 +255,15 @@ def test_trace_helpers_on_synthetic_signals():
     p = p0 + 3e5 * np.exp(-0.5 * ((t - t0) / sig) ** 2)
     assert rise_time(t, p, p0) == pytest.approx(t0 - sig * math.sqrt(2 * math.log(10)), abs=2e-4)
     assert pulse_width(t, p, p0) == pytest.approx(2 * sig * math.sqrt(2 * math.log(2)), abs=2e-4)
+    # impulse above a quarter of the peak: A sig sqrt(2 pi) erf(z / sqrt 2) over
+    # |t - t0| <= z sig, z = sqrt(2 ln 4) (exact; trapezoids and the sampling step
+    # 1e-4 give ~1e-4 relative at the window's ends)
+    z = math.sqrt(2 * math.log(4))
+    exact = 3e5 * sig * math.sqrt(2 * math.pi) * math.erf(z / math.sqrt(2))
+    assert pulse_impulse(t, p, p0) == pytest.approx(exact, rel=1e-3)
+    # a hydrostatic plateau at 13 % of the peak after the pulse stays out of the window
+    q = p + 0.13 * 3e5 * (t > t0 + 4 * sig)
+    assert pulse_impulse(t, q, p0) == pytest.approx(exact, rel=1e-3)
     # a 13 Hz oscillation over 1 s: the spectral peak within one frequency bin (1 Hz)
     q = p0 + 1e3 * np.sin(2 * np.pi * 13.0 * t)
     assert abs(dominant_frequency(t, q, 0.5, 1.5) - 13.0) <= 1.0

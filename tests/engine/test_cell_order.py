@@ -13,7 +13,7 @@ from sphimpact.engine.driver import simulate
 from sphimpact.engine.neighbours import (build_neighbour_list, cell_order,
                                          fluid_pair_geometry)
 from sphimpact.engine.state import dim_tag
-from sphimpact.engine.threads import geometry_threaded
+from sphimpact.engine.threads import build_neighbour_list_threaded, geometry_threaded
 
 COARSE = ["numerics.dx=0.25", "numerics.t_end=0.05", "output.snapshot_every=0.025"]
 
@@ -99,6 +99,30 @@ def test_threaded_geometry_is_the_serial_pass_bit_for_bit():
         assert k == k1
         for a, b in zip(arrs, ref):
             assert np.array_equal(a[..., :k1], b[..., :k1])
+
+
+def test_threaded_build_is_the_serial_list_bit_for_bit():
+    """The candidate scan on chunks of the cell-sorted points joined in chunk
+    order: the same candidates in the same order and classes as the serial
+    build (two phases and wall ghosts, so every class is present), with a
+    capacity hint large enough and one far too small (the chunks run out and the
+    scan is repeated with longer rows)."""
+    rng = np.random.default_rng(5)
+    n, ng = 5000, 600
+    x = rng.uniform(0.0, 7.0, (2, n))
+    h = np.full(n, 0.12) * rng.uniform(0.9, 1.1, n)
+    phase = rng.integers(0, 2, n).astype(np.int64)   # mixed phases: every class
+    gsrc = rng.choice(n, ng, replace=False).astype(np.int64)
+    gwall = np.zeros((ng, 3), np.int64)
+    xg = x[:, gsrc].copy()
+    xg[1] = -xg[1]                           # mirrored below the wall y = 0
+    ref = build_neighbour_list(x, h, phase, gsrc, gwall, xg, 0.05, 0, 3)
+    assert all(ref.bounds[c + 1] > ref.bounds[c] for c in range(4))   # every class
+    for nt in (2, 3):
+        for cap in (0, 100):
+            nl = build_neighbour_list_threaded(nt, x, h, phase, gsrc, gwall, xg, 0.05, cap, 3)
+            assert np.array_equal(nl.cand, ref.cand) and np.array_equal(nl.bounds, ref.bounds)
+            assert nl.builds[0] == 3 and nl.skin[0] == 0.05
 
 
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 numba threads")

@@ -243,6 +243,31 @@ def test_pareto_front_on_a_synthetic_table():
     assert cheapest_meeting(t, 0.001) is None
 
 
+def test_finest_run_of_a_cost_group():
+    """The reference of a cost group: the finest effective spacing (a refinement
+    box counts), a uniform lattice before a graded one at the same spacing, then
+    the smallest CFL number."""
+    from types import SimpleNamespace
+
+    from sphimpact.report.cost import effective_dx, finest_run
+
+    def run(pos, dx, cfl, box=None):
+        data = {"numerics": {"dx": dx, "cfl": cfl}}
+        if box:
+            data["refine"] = {"dx": [box]}
+        get = {"numerics.dx": dx, "numerics.cfl": cfl}.__getitem__
+        return SimpleNamespace(dx=dx, row={"_pos": pos},
+                               scene=SimpleNamespace(data=data, get=get))
+
+    uniform = [run(0, 0.25, 0.6), run(1, 0.125, 0.8), run(2, 0.125, 0.6), run(3, 0.125, 0.6)]
+    assert finest_run(uniform) is uniform[2]                 # smallest CFL, first of equals
+    graded = run(4, 0.25, 0.6, box=0.125)
+    assert effective_dx(graded) == 0.125
+    assert finest_run(uniform + [graded]) is uniform[2]      # uniform before graded
+    finer = run(5, 0.25, 0.85, box=0.0625)
+    assert finest_run(uniform + [graded, finer]) is finer
+
+
 def test_observed_order():
     dx = np.array([0.5, 0.25, 0.125])
     assert observed_order(dx, 3.0 * dx**2) == pytest.approx(2.0)
@@ -274,7 +299,8 @@ PATCH_SECTIONS = ("Bottom pressure at full scale (paper Figs 8-9)",
                   "Particles (paper Fig. 10)",
                   "Pressure and velocity fields (paper Figs 8 and 13)",
                   "Filling ratio and conservation",
-                  "Convergence of the bottom-centre peak")
+                  "Convergence of the bottom-centre peak",
+                  "Cost of accuracy: differences from the finest run against wall time")
 
 
 def sweep_and_report(doc, tmp_path_factory):
@@ -315,7 +341,7 @@ def test_falling_patch_sections_files_and_rebuild(patch_report):
                  "patch_snapshots.csv", "patch_filling.csv", "patch_convergence.csv",
                  "patch_velocity.png", "patch_filling.png", "patch_convergence_1.png",
                  "patch_particles_R1_dx0.25.png", "patch_fields_R1_dx0.25.png",
-                 "patch_fields_R2_dx0.5.png"):
+                 "patch_fields_R2_dx0.5.png", "cost_finest.csv", "cost_finest_1.png"):
         assert f"patch/{name}" in files, name
     assert sum(p.stat().st_size for p in out.rglob("*") if p.is_file()) < 2_000_000
     before = csv_bytes(out)
@@ -324,7 +350,7 @@ def test_falling_patch_sections_files_and_rebuild(patch_report):
 
 
 def test_falling_patch_tables_physics(patch_report):
-    _, out = patch_report
+    sw, out = patch_report
     t = out / "patch"
     g, drop = 9.81, 2.0
     t_ff = np.sqrt(2 * drop / g)
@@ -365,6 +391,23 @@ def test_falling_patch_tables_physics(patch_report):
         assert grp["peak_vs_finest"].iloc[-1] == 0.0
     np.testing.assert_allclose(conv.set_index("case").loc[pr.index, "peak_fs_Pa"],
                                pr["peak_fs_Pa"], rtol=1e-5)
+    # cost of accuracy: one group per case and law, the dx 0.25 run its reference
+    # (zero differences), the dx 0.5 run's differences recomputed from the index
+    cost = pd.read_csv(t / "cost_finest.csv")
+    index = pd.read_csv(sw / "index.csv").set_index("case")
+    assert len(cost) == 6 and cost.groupby("group").size().eq(2).all()
+    ref = cost[cost["reference"]]
+    assert sorted(ref["case"]) == ["CFS1_dx0.25", "R1_dx0.25", "R2_dx0.25"]
+    assert (ref[["diff_peak_gauge_Pa", "diff_impulse", "diff_rise_time"]] == 0).all().all()
+    for rec in cost[~cost["reference"]].to_dict("records"):
+        fine = index.loc[rec["case"].replace("dx0.5", "dx0.25")]
+        coarse = index.loc[rec["case"]]
+        assert rec["diff_peak_gauge_Pa"] == pytest.approx(
+            coarse["peak_gauge_Pa"] / fine["peak_gauge_Pa"] - 1, rel=1e-5, abs=1e-9)
+        assert rec["diff_impulse"] == pytest.approx(
+            coarse["impulse"] / fine["impulse"] - 1, rel=1e-5, abs=1e-9)
+        assert rec["diff_rise_time"] == pytest.approx(
+            (coarse["rise_time"] - fine["rise_time"]) / fine["pulse_width"], rel=1e-5, abs=1e-9)
 
 
 # The breaking-wave impact (docs/METHOD.md §8.6), coarse: dx = 0.25 m with the
