@@ -14,8 +14,8 @@ import numpy as np
 import pandas as pd
 
 from sphimpact.report.builder import Sweep
-from sphimpact.report.common import (LAW_LABEL, _case_title, _cmap, _esc, _Figures, _first_pos, _fmt,
-                                     _html_table, _pct, _setting_label, _varying_numerics,
+from sphimpact.report.common import (LAW_LABEL, _case_title, _cmap, _esc, _Figures, _first_pos,
+                                     _fmt, _html_table, _pct, _setting_label, _varying_numerics,
                                      cheapest_meeting, pareto_front)
 
 #: Tolerances on |peak error| the section answers for.
@@ -159,7 +159,6 @@ def _tolerance_answer(tab: pd.DataFrame, tol: float) -> str:
         return text + " No setting stays within the tolerance at every finer dx."
     return text + (" Cheapest setting that stays within it at this and every finer dx: "
                    + _run_words(robust) + ".")
-
 
 
 # --------------------------------------------------------------------------
