@@ -241,8 +241,9 @@ def _first_pos(runs) -> int:
     return min(int(r.row.get("_pos", 0)) for r in runs)
 
 
-def _case_title(r0) -> str:
-    return (f"{r0.row['base_case']} ({LAW_LABEL.get(r0.law, r0.law)}"
+def _case_title(r0, name=None) -> str:
+    """'<case> (<law>[ 1:ratio])', the case being ``name`` or the run's base case."""
+    return (f"{r0.row['base_case'] if name is None else name} ({LAW_LABEL.get(r0.law, r0.law)}"
             + (f" 1:{r0.ratio:g}" if r0.law != "none" else "") + ")")
 
 

@@ -14,7 +14,7 @@ import numpy as np
 import pandas as pd
 
 from sphimpact.report.builder import Sweep
-from sphimpact.report.common import (LAW_LABEL, _case_title, _cmap, _esc, _Figures, _first_pos,
+from sphimpact.report.common import (_case_title, _cmap, _esc, _Figures, _first_pos,
                                      _fmt, _html_table, _pct, _setting_label, _varying_numerics,
                                      cheapest_meeting, pareto_front)
 
@@ -207,8 +207,7 @@ def section_cost_finest(sweep: Sweep, runs: list, figs: _Figures, metrics) -> st
     rows_all = []
     for gi, grp in enumerate(groups):
         ref = finest_run(grp)
-        title = (f"{ref.scene.get('scene.name')} ({LAW_LABEL.get(ref.law, ref.law)}"
-                 + (f" 1:{ref.ratio:g}" if ref.law != "none" else "") + ")")
+        title = _case_title(ref, ref.scene.get("scene.name"))
         recs = []
         for r in grp:
             setting = ", ".join(x for x in ((_setting_label(r, vary) if vary else ""),
@@ -237,21 +236,21 @@ def section_cost_finest(sweep: Sweep, runs: list, figs: _Figures, metrics) -> st
                                                     tab.loc[others, f"abs_diff_{col}"])
             tab[f"pareto_abs_diff_{col}"] = front
         fig = figs.figure(5.0 * len(metrics) + 2.5, 4.6)
-        axes = fig.subplots(1, len(metrics), sharex=True)
+        axes = np.atleast_1d(fig.subplots(1, len(metrics), sharex=True))
         dx_vals = sorted({d for d in tab["dx_m"]}, reverse=True)
         cmap = dict(zip(dx_vals, _cmap(len(dx_vals))))
         sub = tab[others]
-        for ax, (col, label, _kind) in zip(np.atleast_1d(axes), metrics):
+        for ax, (col, label, _kind) in zip(axes, metrics):
             _plot_cost(ax, sub, f"abs_diff_{col}", cmap)
             ax.set_xscale("log")
             ax.set_yscale("log")
             ax.set_xlabel("wall time (compile excluded)  [s]")
             ax.set_ylabel(f"|{label}|")
             ax.grid(True, which="both", alpha=0.25)
-        handles, labels = np.atleast_1d(axes)[0].get_legend_handles_labels()
+        handles, labels = axes[0].get_legend_handles_labels()
         for d in dx_vals:
-            handles.append(np.atleast_1d(axes)[0].scatter([], [], s=42, color=cmap[d],
-                                                          edgecolors="k", linewidths=0.5))
+            handles.append(axes[0].scatter([], [], s=42, color=cmap[d], edgecolors="k",
+                                           linewidths=0.5))
             labels.append(f"dx = {d:g} m")
         fig.legend(handles, labels, fontsize=7, loc="outside right upper")
         fig.suptitle(f"Difference from the finest run ({ref.name}) against cost: {title}",

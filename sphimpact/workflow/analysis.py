@@ -149,7 +149,7 @@ def rise_time(time, pressure, p0, fraction=0.1):
     return float(np.asarray(time)[k])
 
 
-def pulse_bounds(time, pressure, p0, fraction=0.5):
+def pulse_bounds(pressure, p0, fraction=0.5):
     """Indices (a, b) of the samples bounding the first pulse: the contiguous run
     of samples around the maximum whose gauge pressure is >= ``fraction`` of it."""
     gauge = np.asarray(pressure) - p0
@@ -168,7 +168,7 @@ def pulse_width(time, pressure, p0, fraction=0.5):
     """Duration of the first pulse above ``fraction`` of the maximum gauge pressure
     (contiguous around the maximum)."""
     t = np.asarray(time)
-    a, b = pulse_bounds(time, pressure, p0, fraction)
+    a, b = pulse_bounds(pressure, p0, fraction)
     return float(t[b] - t[a])
 
 
@@ -182,7 +182,7 @@ def pulse_impulse(time, pressure, p0, fraction=0.25):
     on into the hydrostatic plateau."""
     t = np.asarray(time)
     gauge = np.asarray(pressure) - p0
-    a, b = pulse_bounds(time, pressure, p0, fraction)
+    a, b = pulse_bounds(pressure, p0, fraction)
     return float(np.trapezoid(gauge[a:b + 1], t[a:b + 1])) if b > a else 0.0
 
 
