@@ -8,10 +8,16 @@ JIT compile time apart (cache warmed first). Prints per configuration: wall
 time, steps, particle-steps/s, the speedup over one rank with one thread,
 peak resident memory per rank, halo particles and re-decompositions, and how
 far the bottom-centre pressure trace is from the one-rank trace (relative to
-its maximum).
+its maximum). Memory per rank, from the peak resident set size
+(``ru_maxrss``) sampled at three points: after the setup (the scene built,
+the particles decomposed, the kernels loaded from the cache; the first
+neighbour list is built by the first step), after the last step (with the
+snapshots held), and after rank 0 has written the netCDF file;
+each as the largest over the ranks and as rank 0's and the other ranks'
+(rank 0 gathers every snapshot: engine/driver.py, parallel/decomposition.py).
 
     python benchmarks/bench_decomposition.py [--dx 0.05] [--t-end 0.01] [--ranks 1,2]
-        [--threads 2]
+        [--threads 2] [--snapshot-every T]
 
 The speedup target of the 2D issue is >= 1.7 on 2 ranks for >= 60,000
 particles. Run it on an otherwise idle machine: the ranks busy-wait in MPI.
@@ -29,22 +35,44 @@ import numpy as np
 from sphimpact.parallel.mpi import mpiexec_path
 
 RUN = r"""
-import json, resource, sys
+import json, os, resource, sys, tempfile
 import numpy as np
 from sphimpact.parallel.mpi import mpi_comm
 from sphimpact.config.scene import load_scene
 from sphimpact.engine.driver import simulate
+from sphimpact.io.store import write_run
+
+def peak():
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+
+class Sample:                      # the driver's progress hooks
+    setup = 0
+    def compiling(self, effects):
+        pass
+    def compiled(self, seconds):   # after start, the first dt and the warm-up
+        Sample.setup = peak()
+    def __call__(self, t, t_end):
+        pass
+
 comm = mpi_comm()
 ov = json.loads(sys.argv[1])
-r = simulate(load_scene("falling_patch_2d", ov), comm=comm)
-rss = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024
+r = simulate(load_scene("falling_patch_2d", ov), progress=Sample(), comm=comm)
+stepped = peak()
+if r is not None:
+    with tempfile.TemporaryDirectory() as tmp:
+        write_run(r, os.path.join(tmp, "run.nc"))
+written = peak()
+mem = [Sample.setup, stepped, written]
 if comm is not None:
-    rss = comm.allreduce(rss, op=__import__("mpi4py").MPI.MAX)
+    mem = comm.gather(mem, root=0)
+else:
+    mem = [mem]
 if r is not None:
     np.save(sys.argv[2], r.probe_pressure[0])
     a = r.extra_attrs
     print(json.dumps(dict(wall=r.wall_time_s, compile=r.compile_time_s, steps=r.n_steps,
-                          n=r.n_particles, rss=rss, halo=int(a.get("halo_particles_max", 0)),
+                          n=r.n_particles, mem=mem, snaps=len(r.snapshot_time),
+                          halo=int(a.get("halo_particles_max", 0)),
                           decomp=int(a.get("n_decompositions", 0)))))
 """
 
@@ -65,14 +93,19 @@ def main():
     ap.add_argument("--ranks", default="1,2")
     ap.add_argument("--threads", type=int, default=2,
                     help="also time one rank with this many threads (0: skip)")
+    ap.add_argument("--snapshot-every", type=float, default=0.0,
+                    help="simulated time between snapshots (default: t_end, i.e. 2 snapshots)")
     args = ap.parse_args()
     ov = [f"numerics.dx={args.dx}", f"numerics.t_end={args.t_end}",
-          f"output.snapshot_every={args.t_end}"]
+          f"output.snapshot_every={args.snapshot_every or args.t_end}"]
     configs = [(int(r), 1) for r in args.ranks.split(",")]
     if args.threads > 1:
         configs.insert(1, (1, args.threads))
     with tempfile.TemporaryDirectory() as tmp:
-        run(["numerics.dx=0.25", "numerics.t_end=0.001"], 2, 1, Path(tmp) / "warm.npy")
+        # warm the cache of the one-process and the decomposed stepper (a compile
+        # in the timed process would count in its wall time and its peak memory)
+        for ranks in (1, 2):
+            run(["numerics.dx=0.25", "numerics.t_end=0.001"], ranks, 1, Path(tmp) / "warm.npy")
         base, ref = None, None
         for ranks, threads in configs:
             trace = Path(tmp) / f"p{ranks}_{threads}.npy"
@@ -82,13 +115,19 @@ def main():
                 base, ref = r["wall"], p
             dev = float(np.max(np.abs(p - ref)) / np.max(np.abs(ref))) if p.shape == ref.shape \
                 else float("nan")
+            mib = np.array(r["mem"], float) / 2**20          # (rank, setup/stepped/written)
+            others = (f", other ranks {mib[1:, 0].max():.0f} / {mib[1:, 1].max():.0f} / "
+                      f"{mib[1:, 2].max():.0f}" if mib.shape[0] > 1 else "")
             print(f"R1 dx = {args.dx} m to t = {args.t_end} s, {ranks} rank(s) x {threads} "
                   f"thread(s): {r['wall']:.1f} s wall (compile/cache load {r['compile']:.2f} s "
                   f"apart), {r['steps']} steps, {r['n']} particles, "
                   f"{r['steps'] * r['n'] / r['wall']:.3g} particle-steps/s, speedup "
-                  f"{base / r['wall']:.2f}x, peak RSS per rank {r['rss'] / 2**20:.0f} MiB, "
-                  f"halo {r['halo']} particles, {r['decomp']} decomposition(s), "
-                  f"probe trace vs 1 rank {dev:.1e}", flush=True)
+                  f"{base / r['wall']:.2f}x, halo {r['halo']} particles, {r['decomp']} "
+                  f"decomposition(s), probe trace vs 1 rank {dev:.1e}\n"
+                  f"    peak RSS per rank, MiB, after setup / stepping ({r['snaps']} snapshots "
+                  f"held) / writing: largest {mib[:, 0].max():.0f} / {mib[:, 1].max():.0f} / "
+                  f"{mib[:, 2].max():.0f}; rank 0 {mib[0, 0]:.0f} / {mib[0, 1]:.0f} / "
+                  f"{mib[0, 2]:.0f}{others}", flush=True)
 
 
 if __name__ == "__main__":

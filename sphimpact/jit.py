@@ -17,9 +17,12 @@ process (never a cache hit).
 Coherence. numba keys a cached function on its own source file only: a
 kernel that calls a function from another module keeps its cached machine
 code after that other module is edited (stale code, silently). At import,
-the package sources are hashed; when the hash differs from the one stored
-beside the cache, every cached kernel of the package is deleted and
-recompiled on use. The hash covers the compiled layers (engine/, physics/,
+the package sources are hashed; in each cache directory the process may
+use (the package's ``__pycache__`` folders, NUMBA_CACHE_DIR's mirror of the
+package) whose stamp holds another hash, every cached kernel is deleted and
+recompiled on use. Each directory has its own stamp: with one stamp for
+all, a process under one NUMBA_CACHE_DIR stamped the sources as current and
+a later process under another directory kept that directory's stale kernels. The hash covers the compiled layers (engine/, physics/,
 parallel/, this file, and any module that compiles code: ``compiled_sources``).
 """
 from __future__ import annotations
@@ -106,23 +109,42 @@ def _cache_dirs() -> list[Path]:
     return dirs
 
 
+def _stamp(cache: Path) -> Path:
+    """The digest of the sources the kernels under ``cache`` were compiled
+    from: each cache directory has its own (a process under another
+    NUMBA_CACHE_DIR must not vouch for this one)."""
+    return _STAMP if cache == _PKG else cache / _STAMP.name
+
+
+def purge_if_stale(cache: Path, digest: str) -> bool:
+    """Delete every cached kernel under ``cache`` unless its stamp is
+    ``digest``, then stamp it; True when it purged."""
+    stamp = _stamp(cache)
+    if stamp.exists() and stamp.read_text().strip() == digest:
+        return False
+    if cache.is_dir():
+        for f in list(cache.rglob("*.nbi")) + list(cache.rglob("*.nbc")):
+            try:
+                f.unlink()
+            except OSError:
+                pass
+    stamp.parent.mkdir(parents=True, exist_ok=True)
+    tmp = stamp.with_name(f"{stamp.name}.{os.getpid()}")
+    tmp.write_text(digest)
+    os.replace(tmp, stamp)
+    return True
+
+
 def ensure_coherent_cache() -> None:
+    """At import: every cache directory this process may use is purged unless
+    it was stamped with the current sources' digest."""
     try:
         digest = sources_digest()
-        if _STAMP.exists() and _STAMP.read_text().strip() == digest:
-            return
-        for cache in _cache_dirs():
-            if cache.is_dir():
-                for f in list(cache.rglob("*.nbi")) + list(cache.rglob("*.nbc")):
-                    try:
-                        f.unlink()
-                    except OSError:
-                        pass
-        cache = _PKG / "__pycache__"
-        cache.mkdir(exist_ok=True)
-        tmp = _STAMP.with_name(f"{_STAMP.name}.{os.getpid()}")
-        tmp.write_text(digest)
-        os.replace(tmp, _STAMP)
     except OSError:
-        # read-only install: numba falls back to its own cache locator
-        pass
+        return
+    for cache in _cache_dirs():
+        try:
+            purge_if_stale(cache, digest)
+        except OSError:
+            # read-only install: numba falls back to its own cache locator
+            pass

@@ -175,7 +175,7 @@ def estimate(scene, threads: int = 1) -> Estimate:
     n_stages = len(INTEGRATORS[num["integrator"]].b)
     with _no_overflow():
         part_bytes = n * _bytes_per_particle(d, effects, n_stages, num["eta"], threads)
-        snap_bytes = 2 * min(snaps, 1e300) * n * (2 * d + 6) * 8   # the list, then stacked
+        snap_bytes = min(snaps, 1e300) * n * (2 * d + 6) * 8   # held once (driver.SnapshotStack)
         n_rows = 17 + 4 * len(scene.phases)
         diag_bytes = 3 * n_rows * min(steps, 1e300) * 8            # grown by doubling, then sliced
         memory = PROCESS_BYTES + part_bytes + snap_bytes + diag_bytes

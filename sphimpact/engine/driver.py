@@ -29,6 +29,38 @@ INITIAL_COLUMNS = 4096
 CALL_SECONDS = 0.25
 
 
+class SnapshotStack:
+    """The particle snapshots of a run, each field written into one array
+    allocated for the expected count (doubled if a run takes more): the
+    result's (n_snapshot, n_particle) arrays are views of them, so a run
+    never holds the snapshots twice (a list of snapshots stacked at the end
+    did: rank 0's peak memory, docs/METHOD.md §7.5). Rows not yet written
+    are never touched, so they take no memory."""
+
+    def __init__(self, expected: int):
+        self.cap = max(int(expected), 1)
+        self.fields: dict[str, np.ndarray] | None = None
+        self.n = 0
+
+    def add(self, snap) -> None:
+        """Store one snapshot (a dict of per-particle arrays; None on the
+        ranks other than 0, which keep none)."""
+        if snap is None:
+            return
+        if self.fields is None:
+            self.fields = {k: np.empty((self.cap,) + np.shape(v), np.asarray(v).dtype)
+                           for k, v in snap.items()}
+        if self.n == self.cap:
+            self.cap *= 2
+            self.fields = {k: np.concatenate((a, np.empty_like(a))) for k, a in self.fields.items()}
+        for k, v in snap.items():
+            self.fields[k][self.n] = v
+        self.n += 1
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        return {k: a[:self.n] for k, a in (self.fields or {}).items()}
+
+
 def make_engine(scene, setup, comm=None):
     """The engine of a scene: decomposed over ``comm``'s ranks when it has more than one."""
     if comm is not None and comm.Get_size() > 1:
@@ -75,7 +107,10 @@ def simulate(scene, progress=None, comm=None) -> RunResult | None:
     cap = min(int(1.1 * t_end / dt0) + 64, INITIAL_COLUMNS) if dt0 > 0 else INITIAL_COLUMNS
     buf = np.empty((rows.n, cap))
     buf[:, 0] = col0
-    snaps, snap_t = [engine.snapshot(y)], [0.0]
+    # (+2: the snapshot at t = 0 and a failed run's last state)
+    snaps = SnapshotStack(int(t_end / snap_every * (1.0 + 1e-12)) + 2)
+    snaps.add(engine.snapshot(y))
+    snap_t = [0.0]
     monitor = scene.case.monitor(scene, setup)     # a case's checks between steps (or None)
     next_check = monitor.next_check(0.0) if monitor is not None else np.inf
     t, nstep, status, bad = 0.0, 0, 0, -1
@@ -101,7 +136,7 @@ def simulate(scene, progress=None, comm=None) -> RunResult | None:
                 monitor.check(engine, y, t)
                 next_check = monitor.next_check(t)
             if t >= k_snap * snap_every * (1.0 - 1e-12) or t >= t_end * (1.0 - 1e-12):
-                snaps.append(engine.snapshot(y))
+                snaps.add(engine.snapshot(y))
                 snap_t.append(t)
                 while k_snap * snap_every <= t * (1.0 + 1e-12):
                     k_snap += 1
@@ -114,7 +149,7 @@ def simulate(scene, progress=None, comm=None) -> RunResult | None:
     if not status and engine.is_root and wall > 5.0 and comm is None:
         record_rate(engine.d, setup.y.shape[1] * nstep / wall)   # (dry-run estimates)
     if status and snap_t[-1] != t:
-        snaps.append(engine.snapshot(y))
+        snaps.add(engine.snapshot(y))
         snap_t.append(t)
 
     buf = buf[:, :nstep + 1]
@@ -170,7 +205,7 @@ def _result(scene, setup, engine, buf, snaps, snap_t, nstep, wall, compile_time,
         interface_height=iface[0::2].copy(),
         interface_velocity=iface[1::2].copy(),
         snapshot_time=np.array(snap_t),
-        snapshots={k: np.stack([s[k] for s in snaps]) for k in snaps[0]},
+        snapshots=snaps.arrays(),
         p0=setup.p0, impact_number=setup.impact_number,
         scale=float(scene.data["scene"].get("scale", 1.0)),
         scaling_law=str(scene.data["scene"].get("scaling_law", "none")),

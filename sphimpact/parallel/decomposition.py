@@ -45,6 +45,8 @@ transport velocity (the time step uses it with shifting).
 """
 from __future__ import annotations
 
+import time
+
 import numpy as np
 
 from sphimpact.engine.assembly import DEGENERATE, Engine, snapshot_fields
@@ -95,6 +97,13 @@ def halo_lists(coord, cuts, width, rank):
         inside = (coord >= cuts[r] - width) & (coord < cuts[r + 1] + width)
         out.append(np.nonzero(inside)[0])
     return out
+
+
+def wait_without_spinning(request, poll=0.02):
+    """Wait for a non-blocking MPI request with sleeps between tests (MPICH's
+    blocking waits poll a core at 100 %, which a compiling rank would share)."""
+    while not request.Test():
+        time.sleep(poll)
 
 
 def exchange_plan(comm, per_rank):
@@ -298,7 +307,24 @@ class DecomposedEngine:
         mine = y0[:, sl]
         h = snapshot_fields(mine, self.setup.phase[sl], self.eng.params.eos, self.eng.eta)["h"]
         self._decompose(mine, v0, self.setup.phase[sl], gid[sl], h)
+        self._compile_on_root_first()
         return self.y
+
+    def _compile_on_root_first(self):
+        """Rank 0 compiles the stepper (or loads it from numba's on-disk
+        cache) while the other ranks wait without spinning; they then load what
+        rank 0 cached instead of all compiling the same code at once (N ranks
+        would take N times the CPU and memory of one compile, on cores the run
+        shares). Ranks whose cache directory rank 0 cannot write (a node-local
+        cache on another node) compile after the wait, as before."""
+        if self.size == 1:
+            return
+        if self.is_root:
+            try:
+                self.eng.local_dt(self.y)     # the first call compiles (MODE_DT: no step)
+            except DEGENERATE:
+                pass                          # (the driver's first dt reports it, on every rank)
+        wait_without_spinning(self.comm.Ibarrier())
 
     def dt(self, y=None):
         from mpi4py import MPI

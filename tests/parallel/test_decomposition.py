@@ -24,6 +24,7 @@ References and tolerances:
 """
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -162,6 +163,36 @@ def _rel(a, b):
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     assert a.shape == b.shape
     return float(np.nanmax(np.abs(a - b)) / np.nanmax(np.abs(b)))
+
+
+COMPILE_ONCE = """
+import json
+from sphimpact.config.scene import load_scene
+from sphimpact.parallel.decomposition import DecomposedEngine
+from sphimpact.parallel.mpi import mpi_comm
+comm = mpi_comm()
+sc = load_scene("shock_tube_1d", ["numerics.muscl=false", "numerics.t_end=1e-5"])
+setup = sc.case.build(sc)
+e = DecomposedEngine(sc, setup, comm)
+y = e.start(setup.y.copy())
+e.dt(y)
+st = e.eng.kernel.stats
+print(json.dumps([comm.Get_rank(), sum(st.cache_hits.values()), sum(st.cache_misses.values())]))
+"""
+
+
+def test_rank_zero_compiles_and_the_others_load_its_cache(mpiexec, clean_env, tmp_path):
+    """With an empty cache, rank 0 compiles the stepper and the other rank
+    loads it from the cache rank 0 wrote (DecomposedEngine._compile_on_root_first)
+    instead of compiling the same code at the same time: numba's own
+    counters of the stepper's dispatcher, per rank."""
+    env = dict(clean_env, NUMBA_CACHE_DIR=str(tmp_path / "numba-cache"), NUMBA_NUM_THREADS="1")
+    res = subprocess.run([mpiexec, "-n", "2", sys.executable, "-c", COMPILE_ONCE], env=env,
+                         cwd=tmp_path, capture_output=True, text=True, timeout=900)
+    assert res.returncode == 0, res.stderr[-2000:]
+    stats = sorted(tuple(json.loads(line)) for line in res.stdout.splitlines()
+                   if line.startswith("["))
+    assert stats == [(0, 0, 1), (1, 1, 0)], stats     # (rank, cache hits, cache misses)
 
 
 @pytest.mark.parametrize("ranks", [2, 3])

@@ -112,3 +112,31 @@ def test_digest_covers_every_module_with_compiled_code():
             assert rel in hashed, rel
     assert {"engine/stepper.py", "physics/fluxes.py", "physics/effects.py", "jit.py"} <= hashed
     assert not hashed & {"cli.py", "config/scene.py", "report/builder.py", "io/vtk.py"}
+
+
+def test_every_cache_directory_is_purged_against_its_own_stamp(tmp_path):
+    """jit.purge_if_stale: a cache directory's kernels survive only under the
+    digest it was stamped with. The defect this guards against: one stamp for
+    every directory, so that a process under NUMBA_CACHE_DIR=A stamped the
+    new sources and a later process under B loaded B's stale kernels."""
+    from sphimpact.jit import purge_if_stale
+
+    def fill(cache):
+        (cache / "engine").mkdir(parents=True, exist_ok=True)
+        for name in ("stepper-1.py311.nbi", "stepper-1.py311.1.nbc"):
+            (cache / "engine" / name).write_bytes(b"kernel")
+        return sorted(cache.rglob("*.nb*"))
+
+    a, b = tmp_path / "A", tmp_path / "B"
+    fill(a), fill(b)
+    assert purge_if_stale(a, "old") and not list(a.rglob("*.nb*"))   # never stamped
+    assert purge_if_stale(b, "old")
+    fill(a), fill(b)                                                 # compiled from "old"
+    assert not purge_if_stale(a, "old") and len(list(a.rglob("*.nb*"))) == 2
+    # the sources change; a process under A sees it first
+    assert purge_if_stale(a, "new") and not list(a.rglob("*.nb*"))
+    # B's kernels are still those of "old": B is purged in its turn, once
+    assert purge_if_stale(b, "new") and not list(b.rglob("*.nb*"))
+    fill(b)
+    assert not purge_if_stale(b, "new") and len(list(b.rglob("*.nb*"))) == 2
+
