@@ -205,9 +205,17 @@ def section_cost_finest(sweep: Sweep, runs: list, figs: _Figures, metrics) -> st
     vary = _varying_numerics(runs)
     out = []
     rows_all = []
+    titles = set()
     for gi, grp in enumerate(groups):
         ref = finest_run(grp)
-        title = _case_title(ref, ref.scene.get("scene.name"))
+        # the group's base case, or its scene kind where every setting is a case
+        # of its own (the reference's own name is in the figure title); the
+        # reference's name where that label is another group's already
+        base = str(ref.row["base_case"])
+        title = _case_title(ref, ref.kind if base == ref.name else base)
+        if title in titles:
+            title = _case_title(ref, ref.name)
+        titles.add(title)
         recs = []
         for r in grp:
             setting = ", ".join(x for x in ((_setting_label(r, vary) if vary else ""),
