@@ -47,8 +47,6 @@ def peak():
 
 class Sample:                      # the driver's progress hooks
     setup = 0
-    def compiling(self, effects):
-        pass
     def compiled(self, seconds):   # after start, the first dt and the warm-up
         Sample.setup = peak()
     def __call__(self, t, t_end):

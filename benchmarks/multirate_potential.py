@@ -16,25 +16,22 @@ the global steps each interval takes, ~1/dt_min).
 """
 import argparse
 import sys
-import tempfile
 from pathlib import Path
 
 import numpy as np
 import xarray as xr
 
-from sphimpact.config.scene import load_scene
 from sphimpact.physics.eos import C0, GAMMA, RHO0
+from sphimpact.workflow.analysis import scene_of
 
 
-def particle_dt(ds, k, eos, cfl, g):
-    ph = ds["phase"].values[k].astype(int)
-    rho = ds["rho"].values[k]
-    h = ds["h"].values[k]
+def particle_dt(ph, rho, h, eos, cfl, g):
+    """Each particle's acoustic (and gravity) limit of one snapshot."""
     c = eos[ph, C0] * (rho / eos[ph, RHO0]) ** (0.5 * (eos[ph, GAMMA] - 1.0))
     dt = cfl * h / c
     if g > 0:
         dt = np.minimum(dt, 0.25 * np.sqrt(h / g))
-    return dt, ph, h
+    return dt
 
 
 def speedup(dt, levels):
@@ -48,11 +45,8 @@ def main():
     args = ap.parse_args()
     for path in args.runs:
         with xr.open_dataset(path, decode_times=False) as ds:
-            with tempfile.NamedTemporaryFile("w", suffix=".toml", delete=False) as fh:
-                fh.write(ds.attrs["scene"])
-            sc = load_scene(fh.name)
-            Path(fh.name).unlink()
-            eos = np.array(sc.case.build(sc).eos, dtype=float)
+            sc = scene_of(ds)
+            eos = np.array(sc.case.build(sc).eos, dtype=float)   # the phase table
             num = sc.data["numerics"]
             cfl = float(num["cfl"])
             g = float(sc.data["scene"].get("gravity", 0.0))
@@ -61,9 +55,12 @@ def main():
                   f"{num['integrator']} C = {cfl}, {ds.sizes['particle']} particles"
                   + (", graded lattice" if "refine" in sc.data else ""))
             st = ds["snapshot_time"].values
+            phases = ds["phase"].values.astype(int)        # each field read once
+            rhos, hs = ds["rho"].values, ds["h"].values
             w2 = w8 = wsum = 0.0
             for k, t in enumerate(st):
-                dt, ph, h = particle_dt(ds, k, eos, cfl, g)
+                ph, h = phases[k], hs[k]
+                dt = particle_dt(ph, rhos[k], h, eos, cfl, g)
                 i = int(np.argmin(dt))
                 s2, s8 = speedup(dt, 2), speedup(dt, 8)
                 where = names[ph[i]] if ph[i] < len(names) else str(ph[i])

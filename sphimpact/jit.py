@@ -22,8 +22,9 @@ use (the package's ``__pycache__`` folders, NUMBA_CACHE_DIR's mirror of the
 package) whose stamp holds another hash, every cached kernel is deleted and
 recompiled on use. Each directory has its own stamp: with one stamp for
 all, a process under one NUMBA_CACHE_DIR stamped the sources as current and
-a later process under another directory kept that directory's stale kernels. The hash covers the compiled layers (engine/, physics/,
-parallel/, this file, and any module that compiles code: ``compiled_sources``).
+a later process under another directory kept that directory's stale
+kernels. The hash covers the compiled layers (engine/, physics/, parallel/,
+this file, and any module that compiles code: ``compiled_sources``).
 """
 from __future__ import annotations
 

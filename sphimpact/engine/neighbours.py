@@ -314,6 +314,15 @@ def slot_arrays(x, h, phase, xg, hg, gph, qs):
 
 
 @njit(cache=True, inline="always")
+def scan_work(d):
+    """The work arrays of one scanning thread: (cell index per axis, stencil
+    range starts, ends, the point's coordinates)."""
+    nrow = 3 ** (d - 1)
+    return (np.empty(d, np.int64), np.empty(nrow, np.int64), np.empty(nrow, np.int64),
+            np.empty(d))
+
+
+@njit(cache=True, inline="always")
 def stencil_rows(sp, qs, cell_of, cell_start, ncell, cc, rlo, rhi):
     """The slot ranges [rlo[r], rhi[r]) point sp tests (half stencil: the later
     points of its own row of 3 cells along axis 0, the whole rows with a larger
@@ -441,11 +450,7 @@ def build_neighbour_list(x, h, phase, gsrc, gwall, xg, skin, cap, nbuild):
     bj = np.empty(cap, np.int64)
     bc = np.empty(cap, np.int64)
     nc = 0
-    nrow = 3 ** (d - 1)
-    cc = np.empty(d, np.int64)
-    rlo = np.empty(nrow, np.int64)
-    rhi = np.empty(nrow, np.int64)
-    xp = np.empty(d)
+    cc, rlo, rhi, xp = scan_work(d)
     for sp in range(nt):
         nr, need = stencil_rows(sp, qs, cell_of, cell_start, ncell, cc, rlo, rhi)
         if nc + need > bi.shape[0]:

@@ -32,7 +32,7 @@ import numpy as np
 from numba import njit, prange
 
 from sphimpact.engine.neighbours import (count_kept, finish_list, fluid_pair_geometry,
-                                         scan_point, sorted_points, stencil_rows)
+                                         scan_point, scan_work, sorted_points, stencil_rows)
 from sphimpact.engine.state import particle_fields
 from sphimpact.physics.fluxes import same_phase
 from sphimpact.physics.muscl import same_phase_sums_fluid
@@ -170,11 +170,7 @@ def _scan_chunks(nt, slots, qs, cell_of, cell_start, ncell, xs, hs, ts, skin, n,
     capt = bi.shape[1]
     for th in prange(nt):
         s0, s1 = chunk(th, nt, 0, slots)
-        nrow = 3 ** (d - 1)
-        cc = np.empty(d, np.int64)
-        rlo = np.empty(nrow, np.int64)
-        rhi = np.empty(nrow, np.int64)
-        xp = np.empty(d)
+        cc, rlo, rhi, xp = scan_work(d)
         nc = 0
         for sp in range(s0, s1):
             nr, need = stencil_rows(sp, qs, cell_of, cell_start, ncell, cc, rlo, rhi)
@@ -217,9 +213,9 @@ def build_neighbour_list_threaded(nt, x, h, phase, gsrc, gwall, xg, skin, cap, n
     ac = np.empty(nc, np.int64)
     k = 0
     for th in range(nt):
-        for q in range(counts[th]):
-            ai[k] = bi[th, q]
-            aj[k] = bj[th, q]
-            ac[k] = bc[th, q]
-            k += 1
+        c = counts[th]
+        ai[k:k + c] = bi[th, :c]
+        aj[k:k + c] = bj[th, :c]
+        ac[k:k + c] = bc[th, :c]
+        k += c
     return finish_list(x, h, gsrc, gwall, gph, skin, nbuild, ai, aj, ac, nc)

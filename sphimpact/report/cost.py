@@ -13,6 +13,7 @@ import math
 import numpy as np
 import pandas as pd
 
+from sphimpact.config.refine import finest_spacing
 from sphimpact.report.builder import Sweep
 from sphimpact.report.common import (_case_title, _cmap, _esc, _Figures, _first_pos,
                                      _fmt, _html_table, _pct, _setting_label, _varying_numerics,
@@ -167,8 +168,7 @@ def _tolerance_answer(tab: pd.DataFrame, tol: float) -> str:
 
 def effective_dx(run) -> float:
     """The finest spacing of a run: numerics.dx, or its finest refinement box's."""
-    boxes = run.scene.data.get("refine", {}).get("dx") or []
-    return min([run.dx] + [float(d) for d in boxes])
+    return float(finest_spacing(run.scene.data))
 
 
 def finest_run(runs: list):
