@@ -36,7 +36,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 __all__ = ["BagnoldPocket", "solve_pocket", "linear_frequency", "half_source_mass",
-           "added_mass", "pocket_cycles", "wall_impulse"]
+           "added_mass", "pocket_cycles", "pocket_pulse", "wall_impulse"]
 
 
 def half_source_mass(A: float, D: float, rho: float) -> float:
@@ -122,13 +122,35 @@ def pocket_cycles(t, p) -> dict:
     return out
 
 
-def wall_impulse(t, z, wp, p0) -> float:
+def pocket_pulse(t, p, p0) -> dict:
+    """The pressure impulse of the pocket's first compression (Pa s): the
+    integral of p - p0 from the closure (first finite value) until p falls
+    back below p0 after its first maximum (trapezoids), the pulse's end and
+    the wall's force impulse over it being the caller's (wall_impulse with
+    t0, t1). Empty when the pocket never closes or never peaks."""
+    cyc = pocket_cycles(t, p)
+    if "pocket_t_max" not in cyc:
+        return {}
+    t = np.asarray(t, dtype=float)
+    p = np.asarray(p, dtype=float)
+    ok = np.isfinite(p)
+    tt, g = t[ok], p[ok] - p0
+    k = int(np.searchsorted(tt, cyc["pocket_t_max"]))
+    below = np.flatnonzero(g[k:] < 0.0)
+    e = k + int(below[0]) if below.size else tt.size
+    return {"pocket_impulse": float(np.trapezoid(g[:e], tt[:e])),
+            "pocket_pulse_end": float(tt[e - 1])}
+
+
+def wall_impulse(t, z, wp, p0, t0=-np.inf, t1=np.inf) -> float:
     """Impulse of the gauge pressure on the wall per unit width (N s/m):
-    the integral over the gauges' height and the run's time of p - p0
-    (trapezoids; NaN samples count as p0)."""
-    g = np.nan_to_num(np.asarray(wp, dtype=float) - p0, nan=0.0)
+    the integral over the gauges' height and over time of p - p0, the whole
+    run or the samples with t0 <= t <= t1 (trapezoids; NaN samples count as p0)."""
+    t = np.asarray(t, dtype=float)
+    keep = (t >= t0) & (t <= t1)
+    g = np.nan_to_num(np.asarray(wp, dtype=float)[:, keep] - p0, nan=0.0)
     force = np.trapezoid(g, np.asarray(z, dtype=float), axis=0)
-    return float(np.trapezoid(force, np.asarray(t, dtype=float)))
+    return float(np.trapezoid(force, t[keep]))
 
 
 def added_mass(liquid, pocket, dx: float, rho: float) -> float:

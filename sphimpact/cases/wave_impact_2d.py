@@ -230,7 +230,7 @@ class WaveImpact2D(Case):
         impulse and peak, the void diagnostics' extremes. ``model``: the
         run's reference_model if the caller has it already (else computed)."""
         import numpy as np
-        from sphimpact.wave_theory import pocket_cycles, wall_impulse
+        from sphimpact.wave_theory import pocket_cycles, pocket_pulse, wall_impulse
         t = np.asarray(ds["time"].values, dtype=float)
         out = void_summary(ds)
         for key in ("crest_arrival_time", "pocket_closure_time"):
@@ -266,6 +266,14 @@ class WaveImpact2D(Case):
         if "pocket_pressure" in ds:
             cyc = pocket_cycles(t, np.asarray(ds["pocket_pressure"].values, dtype=float))
             out.update(cyc)
+            # the pressure impulse of the pocket's first compression, and the wall's
+            # impulse over that pulse (the first impact, apart from the later run-up)
+            pulse = pocket_pulse(t, np.asarray(ds["pocket_pressure"].values, dtype=float),
+                                 float(ds.attrs.get("p0", np.nan)))
+            out.update(pulse)
+            if "wall_pressure" in ds and pulse:
+                out["wall_impulse_pulse"] = wall_impulse(t, z, wp, p0, cyc["pocket_closed_at"],
+                                                         pulse["pocket_pulse_end"])
             ref = model if model is not None else self.reference_model(scene, ds)
             if ref is not None:
                 from sphimpact.wave_theory import solve_pocket

@@ -41,7 +41,7 @@ import numpy as np
 from numba import njit
 
 from sphimpact.engine.state import NeighbourList, dim_tag
-from sphimpact.physics.kernels import SUPPORT, kernel_dwdr
+from sphimpact.physics.kernels import SUPPORT, kernel_dwdr_ih
 
 # Pair classes of flat pair lists (classify_pairs).
 SAME, MIXED, WALL = 0, 1, 2
@@ -83,12 +83,14 @@ def _keep_pair(i, j, x, h_i, xj, hj, jj, pi, pj, rr, ee, ff, k, d):
     if _outside(r2, hij):
         return k
     r = np.sqrt(r2)
+    inv = 1.0 / (r * hij)       # one division for 1/r and 1/h_ij
+    ir = hij * inv
     pi[k] = i
     pj[k] = j
     rr[k] = r
     for a in range(d):
-        ee[a, k] = (xj[a, jj] - x[a, i]) / r
-    ff[k] = kernel_dwdr(r, hij, d)
+        ee[a, k] = (xj[a, jj] - x[a, i]) * ir
+    ff[k] = kernel_dwdr_ih(r, r * inv, d)
     return k + 1
 
 

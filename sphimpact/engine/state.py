@@ -31,6 +31,7 @@ from sphimpact.physics.effects import EFFECTS
 from sphimpact.physics.eos import C0, GAMMA, PMIN, PREF, RHO0
 
 __all__ = ["StateLayout", "row_omega", "row_mass", "row_momentum", "particle_fields", "primitives",
+           "primitives_rows",
            "start_derivative",
            "dim_tag", "NeighbourList", "empty_neighbour_list", "Workspace", "workspace",
            "Control", "control"]
@@ -102,11 +103,16 @@ def primitives(y, phase, eos, eta, rho, u, p, c, h):
     """Primitive variables of the packed particle state y (engine/state.py):
     rho = m/omega, u = q/m, p(rho) (floored at the phase's p_cav, eos.PMIN), c(rho),
     h = eta omega^(1/d)."""
+    primitives_rows(y, phase, eos, eta, rho, u, p, c, h, 0, y.shape[1])
+
+
+@njit(cache=True, error_model="numpy")
+def primitives_rows(y, phase, eos, eta, rho, u, p, c, h, i0, i1):
+    """primitives of the particles [i0, i1) (a thread's chunk, engine/threads.py)."""
     d = (y.shape[0] - 2) // 2
-    n = y.shape[1]
     _, omega, mass, mom = particle_fields(y, d)
     inv_d = 1.0 / d
-    for i in range(n):
+    for i in range(i0, i1):
         om = omega[i]
         m = mass[i]
         k = phase[i]

@@ -84,11 +84,11 @@ from sphimpact.engine.neighbours import (C_MIXED, C_SAME, C_WALL_OTHER, C_WALL_S
                                          fluid_pair_geometry, reorder_particles, verlet_check,
                                          wall_pair_geometry)
 from sphimpact.engine.rk import acoustic_time_step, rk_update, stage_state
-from sphimpact.engine.state import particle_fields, primitives, start_derivative
-from sphimpact.engine.threads import (geometry_threaded, pair_vectors_threaded,
-                                      reduce_particles, reduce_rows, same_phase_threaded,
-                                      shifting_threaded, sums_threaded, thread_count,
-                                      build_neighbour_list_threaded)
+from sphimpact.engine.state import particle_fields, start_derivative
+from sphimpact.engine.threads import (geometry_threaded, kernel_sums_threaded,
+                                      pair_vectors_threaded, primitives_on, reduce_particles,
+                                      reduce_rows, same_phase_threaded, shifting_threaded,
+                                      sums_threaded, thread_count, build_neighbour_list_threaded)
 from sphimpact.jit import variant
 from sphimpact.physics import fluxes as F
 from sphimpact.physics.effects import SWITCH_NAMES, effect_index, key_index
@@ -208,7 +208,7 @@ def stepper(sw: Switches):
             s = 0
         elif mode == MODE_DT:
             at = AT_STEP
-        primitives(y, phase, eos, par.eta, rho, u, p, c, h)
+        primitives_on(par.nthr, y, phase, eos, par.eta, rho, u, p, c, h)
         while True:
             if at == AT_STEP:
                 if mode == MODE_ADVANCE and not (t < ctl.t_stop[0]
@@ -268,7 +268,7 @@ def stepper(sw: Switches):
                 ys = y if s == 0 else ystage
                 out = dy if mode == MODE_RHS else ks[s]
                 if s > 0:
-                    primitives(ys, phase, eos, par.eta, rho, u, p, c, h)
+                    primitives_on(par.nthr, ys, phase, eos, par.eta, rho, u, p, c, h)
                 # ---------------- one stage: out = L(ys) ----------------
                 x, omega, m, _ = particle_fields(ys, d)
                 v0 = u  # Lagrangian transport velocity ([shifting] adds du below)
@@ -314,7 +314,7 @@ def stepper(sw: Switches):
                         # views x, omega, m see the sorted rows
                         reorder_particles(cell_order(x, SUPPORT * hmax), y, phase, ws.order,
                                           ystage)
-                        primitives(y, phase, eos, par.eta, rho, u, p, c, h)
+                        primitives_on(par.nthr, y, phase, eos, par.eta, rho, u, p, c, h)
                     # ghosts of every particle that can come within 2 h_max of
                     # a wall before the list expires (the bound of the pairs,
                     # engine/neighbours.py), and the candidate pairs within the skin
@@ -365,9 +365,15 @@ def stepper(sw: Switches):
                 npairs = k_m
                 if s == 0:
                     # the kernel-sum filling ratio of the step's start state
-                    cmin, nvoid, cbulk = kernel_sums(k_s, k_w, k_m, pi, pj, rr, ff, h, omega, nl.g_h,
-                                              nl.g_omega, ws.fill, ws.divr, ws.near, n_own,
-                                              dtag)
+                    ntk = thread_count(k0, k_s, ws.tbuf.shape[0], par.nthr)
+                    if ntk == 1:
+                        cmin, nvoid, cbulk = kernel_sums(k_s, k_w, k_m, pi, pj, rr, ff, h, omega,
+                                                         nl.g_h, nl.g_omega, ws.fill, ws.divr,
+                                                         ws.near, n_own, dtag)
+                    else:
+                        cmin, nvoid, cbulk = kernel_sums_threaded(
+                            ntk, ws.tbuf, k_s, k_w, k_m, pi, pj, rr, ff, h, omega, nl.g_h,
+                            nl.g_omega, ws.fill, ws.divr, ws.near, n_own, dtag)
                     ws.fillmin[0] = cmin
                     ws.fillbulk[0] = cbulk
                     ws.void_count[0] = nvoid
@@ -570,7 +576,7 @@ def stepper(sw: Switches):
                     need = NEED_STATE       # halo rows of the new state
                     break
             if at == AT_RECORD:
-                primitives(y, phase, eos, par.eta, rho, u, p, c, h)
+                primitives_on(par.nthr, y, phase, eos, par.eta, rho, u, p, c, h)
                 pts = par.probe_pts
                 if WALL_MOTION:         # probes on a moving wall move with it
                     probes_at(par.motion, par.probe_pts, par.walls, t)

@@ -18,8 +18,8 @@ The neighbour search (``build_neighbour_list_threaded``) scans contiguous
 chunks of the cell-sorted points into per-chunk buffers and joins them in
 chunk order: the candidate list is the serial build's, bit for bit.
 
-Passes that write per pair only (the pair geometry, the renormalised pair
-vectors) need no copies: ``geometry_threaded`` counts what each chunk of
+Passes that write per pair or per particle only (the pair geometry, the
+renormalised pair vectors, the primitive variables) need no copies: ``geometry_threaded`` counts what each chunk of
 candidates keeps and then writes each chunk from its offset, so every pair
 lands in the slot of the serial pass (bit for bit the same).
 
@@ -33,13 +33,15 @@ from numba import njit, prange
 
 from sphimpact.engine.neighbours import (count_kept, finish_list, fluid_pair_geometry,
                                          scan_point, scan_work, sorted_points, stencil_rows)
-from sphimpact.engine.state import particle_fields
+from sphimpact.engine.state import particle_fields, primitives, primitives_rows
 from sphimpact.physics.fluxes import same_phase
 from sphimpact.physics.muscl import same_phase_sums_fluid
 from sphimpact.physics.renormalisation import pair_vectors_fluid
-from sphimpact.physics.shifting import shifting_gradient_same
+from sphimpact.physics.shifting import (kernel_sums_finish, kernel_sums_same, kernel_sums_start,
+                                        shifting_gradient_same)
 
 MIN_PAIRS = 50000   # below this the buffers and the thread start-up cost more than they save
+MIN_PARTICLES = 8000    # the same for a pass over particles (no buffers: ~30 ns per particle)
 
 
 def max_threads() -> int:
@@ -219,3 +221,43 @@ def build_neighbour_list_threaded(nt, x, h, phase, gsrc, gwall, xg, skin, cap, n
         ac[k:k + c] = bc[th, :c]
         k += c
     return finish_list(x, h, gsrc, gwall, gph, skin, nbuild, ai, aj, ac, nc)
+
+
+@njit(cache=True, parallel=True)
+def kernel_sums_threaded(nt, tbuf, k_s, k_w, k_m, pi, pj, rr, ff, h, omega, gh, gomega, out,
+                         divr, near, n_min, dtag):
+    """shifting.kernel_sums with its same-phase pairs [0, k_s) on nt threads,
+    chunk th into rows 0 (C_i) and 1 (div r_i) of tbuf[th] (free at this point
+    of the stage), added in thread order; the rest as there."""
+    for th in prange(nt):
+        a, b = chunk(th, nt, 0, k_s)
+        o = tbuf[th]
+        o[0, :] = 0.0
+        o[1, :] = 0.0
+        kernel_sums_same(a, b, pi, pj, rr, ff, h, omega, o[0], o[1], dtag)
+    kernel_sums_start(h, omega, out, divr, near, dtag)
+    for i in prange(out.shape[0]):
+        for t in range(nt):
+            out[i] += tbuf[t, 0, i]
+            divr[i] += tbuf[t, 1, i]
+    return kernel_sums_finish(k_s, k_w, k_m, pi, pj, rr, ff, h, omega, gh, gomega, out, divr,
+                              near, n_min, dtag)
+
+
+@njit(cache=True, parallel=True)
+def _primitives_chunks(nt, y, phase, eos, eta, rho, u, p, c, h):
+    n = y.shape[1]
+    for th in prange(nt):
+        a, b = chunk(th, nt, 0, n)
+        primitives_rows(y, phase, eos, eta, rho, u, p, c, h, a, b)
+
+
+@njit(cache=True)
+def primitives_on(nthr, y, phase, eos, eta, rho, u, p, c, h):
+    """state.primitives, on nthr threads over contiguous chunks of the particles
+    when there are at least MIN_PARTICLES (each particle's own: the serial
+    result bit for bit)."""
+    if nthr < 2 or y.shape[1] < MIN_PARTICLES:
+        primitives(y, phase, eos, eta, rho, u, p, c, h)
+    else:
+        _primitives_chunks(nthr, y, phase, eos, eta, rho, u, p, c, h)

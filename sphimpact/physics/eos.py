@@ -48,16 +48,36 @@ def eos_sound_speed(rho, rho0, c0, gamma):
     return c0 * (rho / rho0) ** (0.5 * (gamma - 1.0))
 
 
+#: eos_density_sound_near: the binomial series of (1 + delta)^(1/gamma) to
+#: delta^(SERIES_TERMS - 1), used for |delta| < SERIES_DELTA. The first term
+#: left out, C(1/gamma, 7) delta^7, is below 2.2e-19 there for every gamma >= 1
+#: (|C(alpha, 7)| <= 1/7 for 0 < alpha <= 1, and 2^-56 / 7): under the
+#: rounding of the power it replaces (2^-53 = 1.1e-16 relative).
+SERIES_TERMS = 7
+SERIES_DELTA = 1.0 / 256.0
+
+
 @njit(cache=True)
 def density_sound_constants(eos):
     """Per phase of the table, the constants of eos_density_sound computed as in
-    eos_density: (K = rho0 c0^2 / gamma, 1 / gamma)."""
-    kk = np.empty(eos.shape[0])
-    ig = np.empty(eos.shape[0])
-    for q in range(eos.shape[0]):
+    eos_density: (K = rho0 c0^2 / gamma, 1 / gamma), and those of
+    eos_density_sound_near: the binomial coefficients C(alpha, q), q <
+    SERIES_TERMS, of alpha = 1/gamma (bs[phase, 0]) and of alpha = (gamma -
+    1)/(2 gamma) (bs[phase, 1])."""
+    n = eos.shape[0]
+    kk = np.empty(n)
+    ig = np.empty(n)
+    bs = np.empty((n, 2, SERIES_TERMS))
+    for q in range(n):
         kk[q] = eos[q, RHO0] * eos[q, C0] * eos[q, C0] / eos[q, GAMMA]
         ig[q] = 1.0 / eos[q, GAMMA]
-    return kk, ig
+        for v in range(2):
+            alpha = ig[q] if v == 0 else 0.5 * (eos[q, GAMMA] - 1.0) / eos[q, GAMMA]
+            b = 1.0
+            for t in range(SERIES_TERMS):
+                bs[q, v, t] = b
+                b *= (alpha - t) / (t + 1.0)
+    return kk, ig, bs
 
 
 @njit(cache=True, error_model="numpy")
@@ -74,6 +94,34 @@ def eos_density_sound(p, rho0, c0, k, inv_gamma, pref):
     t = am ** inv_gamma
     c = c0 * np.sqrt(am / t) if not t <= 0.0 else 0.0
     return rho0 * t, c
+
+
+@njit(cache=True, error_model="numpy")
+def eos_density_sound_near(p, p_i, rho_i, c_i, ika, pmin, rho0, c0, k, inv_gamma, pref, bs,
+                           ph):
+    """eos_density_sound(p, ...) for a pressure p near the pressure p_i of a
+    particle of density rho_i and sound speed c_i (a MUSCL state at a pair's
+    midpoint), without the power, the division and the root: with a = (p -
+    p_ref)/K + 1 = (rho/rho0)^gamma and a_i the same of p_i, a / a_i = 1 + delta,
+    delta = (p - p_i) / (K a_i) (ika: 1 / (K a_i) = 1 / (p_i - p_ref + K), from
+    the caller, who can share one division between a pair's two sides), so
+
+        rho = rho_i (1 + delta)^(1/gamma),   c = c_i (1 + delta)^((gamma-1)/(2 gamma)),
+
+    each power its binomial series (bs: density_sound_constants), equal to
+    eos_density_sound to round-off for |delta| < SERIES_DELTA (see there; delta
+    ~ 3e-4 across an impact's steepest liquid pair). Elsewhere, and where p_i
+    sits on the cavitation floor pmin (there rho_i is not rho(p_i)),
+    eos_density_sound itself."""
+    delta = (p - p_i) * ika
+    if abs(delta) < SERIES_DELTA and ika > 0.0 and p_i > pmin:
+        sr = bs[ph, 0, SERIES_TERMS - 1]
+        sc = bs[ph, 1, SERIES_TERMS - 1]
+        for q in range(SERIES_TERMS - 2, -1, -1):
+            sr = sr * delta + bs[ph, 0, q]
+            sc = sc * delta + bs[ph, 1, q]
+        return rho_i * sr, c_i * sc
+    return eos_density_sound(p, rho0, c0, k, inv_gamma, pref)
 
 
 @njit(cache=True)

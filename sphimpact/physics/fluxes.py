@@ -39,7 +39,8 @@ from numba import njit
 from sphimpact.jit import variant
 
 from sphimpact.physics.eos import (RHO0, C0, GAMMA, PBG, PMIN, PREF, DLIM,
-                                   density_sound_constants, eos_density_sound)
+                                   density_sound_constants, eos_density_sound,
+                                   eos_density_sound_near)
 from sphimpact.physics.muscl import MINMOD, VANLEER, limited_states
 from sphimpact.physics.walls import ghost_slopes
 from sphimpact.physics.riemann import (acoustic_sample_lim, acoustic_star_lim, exact_sample,
@@ -80,7 +81,7 @@ def same_phase_loop(muscl: bool, limiter: int, riemann: int, hydrostatic: bool):
         bur = np.empty((BLOCK, d))
         uE = np.empty(d)
         vm = np.empty(d)
-        kk, ig = density_sound_constants(eos)   # per-phase EOS constants
+        kk, ig, bs = density_sound_constants(eos)   # per-phase EOS constants
         for kb in range(k0, k1, BLOCK):
             ke = min(kb + BLOCK, k1)
             # ---- pass 1: the states of the block's pairs ----
@@ -109,8 +110,17 @@ def same_phase_loop(muscl: bool, limiter: int, riemann: int, hydrostatic: bool):
                     rho0 = eos[ph, RHO0]
                     c0 = eos[ph, C0]
                     pref = eos[ph, PREF]
-                    rl, cl = eos_density_sound(pl, rho0, c0, kk[ph], ig[ph], pref)
-                    rrho, cr = eos_density_sound(pr, rho0, c0, kk[ph], ig[ph], pref)
+                    pmin = eos[ph, PMIN]
+                    # rho(p) and c near each particle's own state (no power: eos.py),
+                    # 1 / (K a) of both sides from one division
+                    kai = pe[i] - pref + kk[ph]
+                    kaj = pe[j] - pref + kk[ph]
+                    inv = 1.0 / (kai * kaj)
+                    rl, cl = eos_density_sound_near(pl, pe[i], rhoe[i], ce[i], kaj * inv, pmin,
+                                                    rho0, c0, kk[ph], ig[ph], pref, bs, ph)
+                    rrho, cr = eos_density_sound_near(pr, pe[j], rhoe[j], ce[j], kai * inv,
+                                                      pmin, rho0, c0, kk[ph], ig[ph], pref, bs,
+                                                      ph)
                 else:
                     pl = pe[i]
                     pr = pe[j]
@@ -223,7 +233,7 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool, force: bool = Fals
         sl = np.empty(1 + d)    # [wall_muscl] slopes grad phi . e of the fluid side,
         sg = np.empty(1 + d)    # of the ghost side (phi = p, u_0, .., u_{d-1})
         wk = np.empty((2, d))   # work vectors of ghost_slopes
-        kk, ig = density_sound_constants(eos)   # [wall_muscl] per-phase EOS constants
+        kk, ig, _ = density_sound_constants(eos)   # [wall_muscl] per-phase EOS constants
         for k in range(k0, k1):
             i = pi[k]
             j = pj[k]

@@ -119,18 +119,25 @@ def acoustic_star_lim(rhoL, uL, pL, cL, rhoR, uR, pR, cR, eta):
     limiter f = min(eta max(uL - uR, 0), c_m)/c_m in [0, 1]. The densities are
     not clipped (a strong rarefaction can make them negative).
     """
+    pstar, ustar = acoustic_contact(rhoL, uL, pL, cL, rhoR, uR, pR, cR, eta)
+    rhostarL = rhoL + (pstar - pL) / (cL * cL)
+    rhostarR = rhoR + (pstar - pR) / (cR * cR)
+    return pstar, ustar, rhostarL, rhostarR
+
+
+@njit(cache=True, inline="always")
+def acoustic_contact(rhoL, uL, pL, cL, rhoR, uR, pR, cR, eta):
+    """(p*, u*) of acoustic_star_lim (one division: 1/(ZL + ZR))."""
     zL = rhoL * cL
     zR = rhoR * cR
-    zs = zL + zR
+    izs = 1.0 / (zL + zR)
     du = uL - uR
     if eta > 0.0:
         cm = 0.5 * (cL + cR)
         du *= min(eta * max(du, 0.0), cm) / cm
-    ustar = (zL * uL + zR * uR + pL - pR) / zs
-    pstar = (zR * pL + zL * pR + zL * zR * du) / zs
-    rhostarL = rhoL + (pstar - pL) / (cL * cL)
-    rhostarR = rhoR + (pstar - pR) / (cR * cR)
-    return pstar, ustar, rhostarL, rhostarR
+    ustar = (zL * uL + zR * uR + pL - pR) * izs
+    pstar = (zR * pL + zL * pR + zL * zR * du) * izs
+    return pstar, ustar
 
 
 @njit(cache=True)
@@ -148,15 +155,16 @@ def acoustic_sample_lim(s, rhoL, uL, pL, cL, rhoR, uR, pR, cR, eta):
     side = -1.0 if s <= u* (left of the contact) else +1.0; the engine uses it
     to upwind the tangential velocity.
     """
-    pstar, ustar, rstarL, rstarR = acoustic_star_lim(rhoL, uL, pL, cL, rhoR, uR, pR, cR, eta)
+    pstar, ustar = acoustic_contact(rhoL, uL, pL, cL, rhoR, uR, pR, cR, eta)
     side = -1.0 if s <= ustar else 1.0
     if s <= uL - cL:
         return rhoL, uL, pL, side
     if s >= uR + cR:
         return rhoR, uR, pR, side
+    # the star density of the sampled side only (acoustic_star_lim's rho*_K)
     if s <= ustar:
-        return rstarL, ustar, pstar, side
-    return rstarR, ustar, pstar, side
+        return rhoL + (pstar - pL) / (cL * cL), ustar, pstar, side
+    return rhoR + (pstar - pR) / (cR * cR), ustar, pstar, side
 
 
 # ---------------------------------------------------------------------------

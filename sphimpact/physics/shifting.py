@@ -27,7 +27,7 @@ the flow alone and no mass crosses it.
 import numpy as np
 from numba import njit
 
-from sphimpact.physics.kernels import kernel_w
+from sphimpact.physics.kernels import kernel_shape, kernel_w, kernel_w_ih, lattice_spacing
 
 DEFAULT_COEFFICIENT = 2.0   # C_s, for scenes without numerics.shifting_coefficient
 TENSILE_R = 0.2   # Sun et al. (2017)
@@ -53,30 +53,52 @@ def kernel_sums(k_s, k_w, k_m, pi, pj, rr, ff, h, omega, gh, gomega, out, divr, 
     another phase among its neighbours (near walls and at the interface an
     incomplete sum is expected, away from them it is a hole).
     Pairs: fluid [0, k_s) and [k_w, k_m), ghost [k_s, k_w) (pj = ghost)."""
+    kernel_sums_start(h, omega, out, divr, near, dtag)
+    kernel_sums_same(0, k_s, pi, pj, rr, ff, h, omega, out, divr, dtag)
+    return kernel_sums_finish(k_s, k_w, k_m, pi, pj, rr, ff, h, omega, gh, gomega, out, divr,
+                              near, n_min, dtag)
+
+
+@njit(cache=True, inline="always")
+def kernel_sums_start(h, omega, out, divr, near, dtag):
+    """kernel_sums' self terms: out_i = omega_i W(0, h_i), divr_i = 0, near_i = 0."""
     d = dtag.ndim
-    n = out.shape[0]
-    for i in range(n):
+    for i in range(out.shape[0]):
         out[i] = omega[i] * kernel_w(0.0, h[i], d)
         divr[i] = 0.0
         near[i] = 0
-    for k in range(0, k_m):
-        if k_s <= k < k_w:
-            continue                    # ghost pairs: below
+
+
+@njit(cache=True)
+def kernel_sums_same(k0, k1, pi, pj, rr, ff, h, omega, out, divr, dtag):
+    """kernel_sums' same-phase pairs [k0, k1) into out and divr (both particles;
+    on threads for many pairs, engine/threads.py)."""
+    d = dtag.ndim
+    for k in range(k0, k1):
         i = pi[k]
         j = pj[k]
-        w = kernel_w(rr[k], 0.5 * (h[i] + h[j]), d)
+        w = kernel_w_ih(rr[k], 1.0 / (0.5 * (h[i] + h[j])), d)
         out[i] += omega[j] * w
         out[j] += omega[i] * w
         t = rr[k] * ff[k]
         divr[i] += omega[j] * t
         divr[j] += omega[i] * t
-        if k >= k_w:                    # two phases: the interface
-            near[i] = 1
-            near[j] = 1
+
+
+@njit(cache=True)
+def kernel_sums_finish(k_s, k_w, k_m, pi, pj, rr, ff, h, omega, gh, gomega, out, divr, near,
+                       n_min, dtag):
+    """kernel_sums' two-phase pairs [k_w, k_m) (which flag the interface), its
+    ghost pairs [k_s, k_w), then the minima and the void count."""
+    d = dtag.ndim
+    kernel_sums_same(k_w, k_m, pi, pj, rr, ff, h, omega, out, divr, dtag)
+    for k in range(k_w, k_m):           # two phases: the interface
+        near[pi[k]] = 1
+        near[pj[k]] = 1
     for k in range(k_s, k_w):
         i = pi[k]
         g = pj[k]
-        out[i] += gomega[g] * kernel_w(rr[k], 0.5 * (h[i] + gh[g]), d)
+        out[i] += gomega[g] * kernel_w_ih(rr[k], 1.0 / (0.5 * (h[i] + gh[g])), d)
         near[i] = 1
     cmin = np.inf
     cbulk = np.inf
@@ -107,6 +129,16 @@ def phase_speed_max(u, phase, umax):
         umax[q] = np.sqrt(umax[q])
 
 
+@njit(cache=True, inline="always")
+def tensile_factor(w, wdx):
+    """1 + R (W_ij / W(dx_i, h_ij))^4 from the two kernel shapes (1 where W(dx_i) = 0)."""
+    if wdx > 0.0:
+        z = w / wdx
+        z2 = z * z
+        return 1.0 + TENSILE_R * (z2 * z2)
+    return 1.0
+
+
 @njit(cache=True)
 def shifting_gradient_same(k0, k1, pi, pj, rr, ee, ff, h, omega, grad, dtag):
     """grad_i += sum_j omega_j f_ij grad_i W_ij over the same-phase pairs
@@ -117,14 +149,11 @@ def shifting_gradient_same(k0, k1, pi, pj, rr, ee, ff, h, omega, grad, dtag):
     for k in range(k0, k1):
         i = pi[k]
         j = pj[k]
-        hij = 0.5 * (h[i] + h[j])
-        dxi = omega[i] ** (1.0 / d)
-        dxj = omega[j] ** (1.0 / d)
-        w = kernel_w(rr[k], hij, d)
-        wi = kernel_w(dxi, hij, d)
-        wj = kernel_w(dxj, hij, d)
-        fi = 1.0 + TENSILE_R * (w / wi) ** 4 if wi > 0.0 else 1.0
-        fj = 1.0 + TENSILE_R * (w / wj) ** 4 if wj > 0.0 else 1.0
+        ihij = 1.0 / (0.5 * (h[i] + h[j]))
+        # W_ij / W(dx_i, h_ij): the kernel's norm cancels, a ratio of shapes
+        w = kernel_shape(rr[k] * ihij, d)
+        fi = tensile_factor(w, kernel_shape(lattice_spacing(omega[i], d) * ihij, d))
+        fj = tensile_factor(w, kernel_shape(lattice_spacing(omega[j], d) * ihij, d))
         for a in range(d):
             gw = ff[k] * ee[a, k]       # grad_i W_ij = F e_ij; grad_j W_ji = -F e_ij
             grad[a, i] += omega[j] * fi * gw
@@ -147,10 +176,9 @@ def shifting_finish(k_s, k_ws, k_w, k_m, pi, pj, rr, ee, ff, h, omega, gh, gomeg
     for k in range(k_s, k_w):           # wall ghosts of either phase
         i = pi[k]
         g = pj[k]
-        hig = 0.5 * (h[i] + gh[g])
-        w = kernel_w(rr[k], hig, d)
-        wi = kernel_w(omega[i] ** (1.0 / d), hig, d)
-        fi = 1.0 + TENSILE_R * (w / wi) ** 4 if wi > 0.0 else 1.0
+        ihig = 1.0 / (0.5 * (h[i] + gh[g]))
+        fi = tensile_factor(kernel_shape(rr[k] * ihig, d),
+                            kernel_shape(lattice_spacing(omega[i], d) * ihig, d))
         for a in range(d):
             grad[a, i] += gomega[g] * fi * ff[k] * ee[a, k]
     for i in range(n):

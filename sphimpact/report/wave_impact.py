@@ -94,6 +94,8 @@ def _fs(run, d: dict) -> dict:
            "liquid_min_fs_Pa": get("liquid_p_min", fs_p, p0),
            # (pressure x height x time)
            "impulse_fs_Ns_m": get("wall_impulse", fs_p * lam * fs_t),
+           "impulse_pulse_fs_Ns_m": get("wall_impulse_pulse", fs_p * lam * fs_t),
+           "pocket_impulse_fs_Pa_s": get("pocket_impulse", fs_p * fs_t),
            "void_particles_max": s.get("void_particles_max", math.nan),
            "filling_min": s.get("filling_min", math.nan)}
     out["peak_error"] = out["pocket_peak_fs_Pa"] / out["model_peak_fs_Pa"] - 1.0
@@ -167,7 +169,10 @@ def section_traces(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
         "period_fs_s": "period [s]", "model_period_fs_s": "model [s]",
         "period_error": "vs model", "wall_peak_fs_Pa": "wall peak [Pa]",
         "wall_min_fs_Pa": "wall min [Pa]", "liquid_min_fs_Pa": "liquid min [Pa]",
-        "impulse_fs_Ns_m": "impulse [N s/m]", "void_particles_max": "void flags",
+        "impulse_fs_Ns_m": "impulse [N s/m]",
+        "impulse_pulse_fs_Ns_m": "over the pocket pulse [N s/m]",
+        "pocket_impulse_fs_Pa_s": "pocket impulse [Pa s]",
+        "void_particles_max": "void flags",
         "filling_min": "min filling"},
         {"law": lambda v: LAW_LABEL.get(str(v), str(v)), "peak_error": _pct,
          "period_error": _pct}))
@@ -270,12 +275,16 @@ def section_resolution(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
             f = _fs(r, _series(sweep, r))
             row = {"case": r.name, "law": r.law, "dx_fs_m": f["dx_fs_m"],
                    "pocket_peak_fs_Pa": f["pocket_peak_fs_Pa"],
-                   "impulse_fs_Ns_m": f["impulse_fs_Ns_m"], "period_fs_s": f["period_fs_s"],
+                   "impulse_fs_Ns_m": f["impulse_fs_Ns_m"],
+                   "impulse_pulse_fs_Ns_m": f["impulse_pulse_fs_Ns_m"],
+                   "pocket_impulse_fs_Pa_s": f["pocket_impulse_fs_Pa_s"],
+                   "period_fs_s": f["period_fs_s"],
                    "period_error": f["period_error"],
                    "wall_time_s": float(r.row.get("wall_time_s", math.nan)),
                    "n_particles": r.row.get("n_particles")}
             if prev is not None:
-                for k in ("pocket_peak_fs_Pa", "impulse_fs_Ns_m", "period_fs_s"):
+                for k in ("pocket_peak_fs_Pa", "pocket_impulse_fs_Pa_s", "impulse_fs_Ns_m",
+                          "impulse_pulse_fs_Ns_m", "period_fs_s"):
                     row[f"{k}_change"] = row[k] / prev[k] - 1.0
                 row["converged"] = bool(abs(row["pocket_peak_fs_Pa_change"]) < CONVERGED
                                         and abs(row["impulse_fs_Ns_m_change"]) < CONVERGED)
@@ -285,18 +294,27 @@ def section_resolution(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
     rel = figs.save_csv(table, "wave_resolution")
     return "\n".join([
         "<p>Runs that differ only by the particle spacing, coarsest first: first pocket peak "
-        "(gauge), wall impulse and first period at full scale, each with its change from the "
+        "(gauge), the pocket's pressure impulse (p &minus; p0 over its first compression, from "
+        "its closure until it falls back below p0), the wall impulse (over the run, and over "
+        "that pulse) and the first period at full scale, each with its change from the "
         "next coarser run; converged: peak and impulse within "
         f"{CONVERGED:.0%} (the issue's acceptance between the two finest). Wall time on "
         f'this machine, compile excluded. <a href="{_esc(rel)}">wave_resolution.csv</a>:</p>',
         _html_table(table, {"case": "case", "dx_fs_m": "dx [m]", "n_particles": "particles",
                             "pocket_peak_fs_Pa": "pocket peak [Pa]",
                             "pocket_peak_fs_Pa_change": "change",
+                            "pocket_impulse_fs_Pa_s": "pocket impulse [Pa s]",
+                            "pocket_impulse_fs_Pa_s_change": "change",
                             "impulse_fs_Ns_m": "impulse [N s/m]",
-                            "impulse_fs_Ns_m_change": "change", "period_fs_s": "period [s]",
+                            "impulse_fs_Ns_m_change": "change",
+                            "impulse_pulse_fs_Ns_m": "over the pulse [N s/m]",
+                            "impulse_pulse_fs_Ns_m_change": "change",
+                            "period_fs_s": "period [s]",
                             "period_error": "vs model", "converged": "converged",
                             "wall_time_s": "wall [s]"},
                     {"pocket_peak_fs_Pa_change": _pct, "impulse_fs_Ns_m_change": _pct,
+                     "impulse_pulse_fs_Ns_m_change": _pct,
+                     "pocket_impulse_fs_Pa_s_change": _pct,
                      "period_error": _pct, "wall_time_s": lambda v: _fmt(v, 3)})])
 
 

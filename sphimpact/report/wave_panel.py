@@ -3,9 +3,9 @@ the breaking-wave impact on a rigid wall against the same impact on a wall
 with an elastic panel (physics/wall_panel.py), everything at full scale
 (model-scale runs Froude-scaled back as in report/wave_impact.py; the panel's
 deflection x lambda). Per resolution and scale: pocket pressure and panel
-deflection against time; a table of the first pocket peak, the wall impulse
-and the panel's largest deflection, each elastic run against the rigid run
-of the same dx and scale."""
+deflection against time; a table of the first pocket peak, the pocket
+impulse, the wall impulse and the panel's largest deflection, each elastic
+run against the rigid run of the same dx and scale."""
 from __future__ import annotations
 
 import math
@@ -67,6 +67,7 @@ def section_panel(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
                    "E_fs_Pa": pn["E"] * r.ratio if np.isfinite(pn["E"]) else math.nan,
                    "pocket_peak_fs_Pa": fs["pocket_peak_fs_Pa"],
                    "impulse_fs_Ns_m": fs["impulse_fs_Ns_m"],
+                   "pocket_impulse_fs_Pa_s": fs["pocket_impulse_fs_Pa_s"],
                    "panel_w_max_fs_m": s.get("panel_w_max", math.nan) * r.ratio,
                    "panel_w_max_fs_s": s.get("panel_w_max_time", math.nan) * math.sqrt(r.ratio),
                    # (pressure x length x time)
@@ -77,6 +78,8 @@ def section_panel(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
             elif base is not None:
                 row["peak_vs_rigid"] = row["pocket_peak_fs_Pa"] / base["pocket_peak_fs_Pa"] - 1
                 row["impulse_vs_rigid"] = row["impulse_fs_Ns_m"] / base["impulse_fs_Ns_m"] - 1
+                row["pocket_impulse_vs_rigid"] = (row["pocket_impulse_fs_Pa_s"]
+                                                  / base["pocket_impulse_fs_Pa_s"] - 1)
             rows.append(row)
         ax_p.set_title(f"dx = {dxfs:g} m at full scale, {law}", fontsize=9)
         ax_p.set_ylabel("pocket p - p0 [kPa]")
@@ -97,14 +100,18 @@ def section_panel(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
     table = pd.DataFrame(rows)
     rel = figs.save_csv(table, "wave_panel_summary")
     out.append(f'<p>Summary (<a href="{_esc(rel)}">wave_panel_summary.csv</a>), at full scale: '
-               f'the first pocket peak (gauge), the wall impulse (the gauges\' gauge pressure '
-               f'over the wall height and the run), the panel\'s deflection of largest '
+               f'the first pocket peak (gauge), the pocket\'s pressure impulse (p &minus; p0 '
+               f'over its first compression, from its closure until it falls back below p0), '
+               f'the wall impulse (the gauges\' gauge pressure over the wall height and the '
+               f'run), the panel\'s deflection of largest '
                f'magnitude and its time, the impulse of the net load on the panel (fluid '
                f'minus back pressure), and each elastic run against the rigid run of the '
                f'same resolution and scale.</p>')
     out.append(_html_table(table, {"case": "case", "law": "law", "dx_fs_m": "dx [m]",
                                    "E_fs_Pa": "E [Pa]", "pocket_peak_fs_Pa": "pocket peak [Pa]",
                                    "peak_vs_rigid": "vs rigid",
+                                   "pocket_impulse_fs_Pa_s": "pocket impulse [Pa s]",
+                                   "pocket_impulse_vs_rigid": "vs rigid",
                                    "impulse_fs_Ns_m": "impulse [N s/m]",
                                    "impulse_vs_rigid": "vs rigid",
                                    "panel_w_max_fs_m": "panel w max [m]",

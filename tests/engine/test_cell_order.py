@@ -127,9 +127,10 @@ def test_threaded_build_is_the_serial_list_bit_for_bit():
 
 @pytest.mark.skipif(numba.config.NUMBA_NUM_THREADS < 2, reason="needs 2 numba threads")
 def test_two_thread_run_equals_one_thread_run():
-    """The whole stepping loop (threaded geometry, shifting, MUSCL sums, pair
-    vectors and fluxes) on 2 threads against 1 thread, the default R1 at
-    dx 0.1 m (above the pair count where threads are used), a few steps."""
+    """The whole stepping loop (threaded geometry, kernel sums, shifting, MUSCL
+    sums, pair vectors, fluxes and primitives) on 2 threads against 1 thread,
+    the default R1 at dx 0.1 m (above the pair and particle counts where
+    threads are used), a few steps."""
     scene = load_scene("falling_patch_2d", ["numerics.t_end=0.004",
                                             "output.snapshot_every=0.004"])
     before = numba.get_num_threads()
@@ -152,3 +153,10 @@ def test_two_thread_run_equals_one_thread_run():
     for name in ("x", "y", "u", "v", "p"):
         a, b = two.snapshots[name][-1], one.snapshots[name][-1]
         assert np.all(np.abs(a - b) <= 1e-11 * scale[name]), name
+    # the kernel sums (threaded over the same-phase pairs): the filling ratio of
+    # every step to round-off (sums of ~30 terms ~1 in another order), the same
+    # void flags
+    ok = np.isfinite(one.filling_min)
+    assert ok.sum() > 3 and np.array_equal(ok, np.isfinite(two.filling_min))
+    assert np.all(np.abs(two.filling_min[ok] - one.filling_min[ok]) <= 1e-13)
+    assert np.array_equal(two.void_particles[ok], one.void_particles[ok])

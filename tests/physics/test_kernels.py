@@ -87,3 +87,27 @@ def test_compact_support_and_positivity(d, h):
     w0 = kernel_w(0.0, h, d)
     assert kernel_w((2.0 - 1e-4) * h, h, d) < 1e-10 * w0  # (1-q/2)^3: C2 edge
     assert kernel_dwdr((2.0 - 1e-4) * h, h, d) * h < 1e-6 * w0
+
+
+@pytest.mark.parametrize("d", DIMS)
+def test_the_pair_loops_forms_equal_the_closed_forms(d):
+    """kernel_shape (W without its norm), kernel_w_ih and kernel_dwdr_ih (W and
+    -dW/dr from 1/h), the forms the shifting, the kernel sums and the pair geometry use (no division by h), equal
+    W / W(0) and kernel_dwdr to round-off: 2e-15 of the largest value (q = r/h
+    differs by an ulp between r/h and r (1/h), and t = 1 - q/2 amplifies it
+    relative to t near the support's edge, so the bound is on the scale of the
+    function, as the finite-difference test's); lattice_spacing is omega^(1/d)."""
+    from sphimpact.physics.kernels import (kernel_dwdr_ih, kernel_shape, kernel_w_ih,
+                                           lattice_spacing)
+    for h in HS:
+        rs = np.linspace(0.0, 2.1 * h, 43)
+        w0 = kernel_w(0.0, h, d)
+        fmax = max(kernel_dwdr(r, h, d) for r in rs)
+        for r in rs:
+            assert kernel_shape(r / h, d) * w0 == pytest.approx(kernel_w(r, h, d),
+                                                                 abs=2e-15 * w0)
+            assert kernel_dwdr_ih(r, 1.0 / h, d) == pytest.approx(kernel_dwdr(r, h, d),
+                                                                  abs=2e-15 * fmax)
+            assert kernel_w_ih(r, 1.0 / h, d) == pytest.approx(kernel_w(r, h, d), abs=2e-15 * w0)
+    for om in (1e-6, 0.01, 0.37, 8.0):
+        assert lattice_spacing(om, d) == pytest.approx(om ** (1.0 / d), rel=2.3e-16)

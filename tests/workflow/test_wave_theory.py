@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from sphimpact.wave_theory import (BagnoldPocket, added_mass, half_source_mass, linear_frequency,
-                                   pocket_cycles, solve_pocket, wall_impulse)
+                                   pocket_cycles, pocket_pulse, solve_pocket,
+                                   wall_impulse)
 
 P0 = 1.2 * 343.0 ** 2 / 1.4
 PE = P0 + 1000.0 * 9.81 * 2.5      # the ambient gas plus a 2.5 m head of water
@@ -99,6 +100,12 @@ def test_pocket_cycles_of_a_synthetic_trace():
     assert out["pocket_p_max"] == pytest.approx(2.5e5, rel=1e-8)
     assert out["pocket_t_max"] == pytest.approx(0.15, abs=1e-4)
     assert out["pocket_period"] == pytest.approx(0.2, abs=1e-4)
+    # the first compression: closure at p0 to the return below p0 half a period
+    # later, the integral of a sine's positive half: 5e4 * 0.2 / pi
+    pulse = pocket_pulse(t, p, 2e5)
+    assert pulse["pocket_pulse_end"] == pytest.approx(0.2, abs=1e-4)
+    assert pulse["pocket_impulse"] == pytest.approx(5e4 * 0.2 / math.pi, rel=1e-6)
+    assert pocket_pulse(t, np.full_like(t, np.nan), 2e5) == {}
 
 
 def test_wall_impulse_of_a_uniform_pulse():
@@ -107,3 +114,5 @@ def test_wall_impulse_of_a_uniform_pulse():
     wp = P0 + np.where((t > 0.02) & (t < 0.04), 1e5, 0.0)[None, :] * np.ones((9, 1))
     # 1e5 Pa over 2 m for 20 ms (trapezoids at the edges: one sample, 1e-4 s)
     assert wall_impulse(t, z, wp, P0) == pytest.approx(1e5 * 2.0 * 0.02, rel=0.01)
+    # a window: the part of the pulse inside it (0.03-0.05 s: 10 ms of it)
+    assert wall_impulse(t, z, wp, P0, 0.03, 0.05) == pytest.approx(1e5 * 2.0 * 0.01, rel=0.02)
