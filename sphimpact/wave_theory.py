@@ -122,13 +122,14 @@ def pocket_cycles(t, p) -> dict:
     return out
 
 
-def pocket_pulse(t, p, p0) -> dict:
+def pocket_pulse(t, p, p0, cyc=None) -> dict:
     """The pressure impulse of the pocket's first compression (Pa s): the
     integral of p - p0 from the closure (first finite value) until p falls
-    back below p0 after its first maximum (trapezoids), the pulse's end and
-    the wall's force impulse over it being the caller's (wall_impulse with
-    t0, t1). Empty when the pocket never closes or never peaks."""
-    cyc = pocket_cycles(t, p)
+    back below p0 after its first maximum (trapezoids), and the time the
+    pulse ends (``pocket_pulse_end``: the window of wall_impulse's t0, t1 for
+    the wall's impulse over the same pulse). Empty when the pocket never
+    closes or never peaks. ``cyc``: pocket_cycles(t, p) if the caller has it."""
+    cyc = pocket_cycles(t, p) if cyc is None else cyc
     if "pocket_t_max" not in cyc:
         return {}
     t = np.asarray(t, dtype=float)

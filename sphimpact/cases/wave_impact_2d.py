@@ -269,7 +269,7 @@ class WaveImpact2D(Case):
             # the pressure impulse of the pocket's first compression, and the wall's
             # impulse over that pulse (the first impact, apart from the later run-up)
             pulse = pocket_pulse(t, np.asarray(ds["pocket_pressure"].values, dtype=float),
-                                 float(ds.attrs.get("p0", np.nan)))
+                                 float(ds.attrs.get("p0", np.nan)), cyc)
             out.update(pulse)
             if "wall_pressure" in ds and pulse:
                 out["wall_impulse_pulse"] = wall_impulse(t, z, wp, p0, cyc["pocket_closed_at"],

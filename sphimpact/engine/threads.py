@@ -19,9 +19,10 @@ chunks of the cell-sorted points into per-chunk buffers and joins them in
 chunk order: the candidate list is the serial build's, bit for bit.
 
 Passes that write per pair or per particle only (the pair geometry, the
-renormalised pair vectors, the primitive variables) need no copies: ``geometry_threaded`` counts what each chunk of
-candidates keeps and then writes each chunk from its offset, so every pair
-lands in the slot of the serial pass (bit for bit the same).
+renormalised pair vectors, the primitive variables) need no copies:
+``geometry_threaded`` counts what each chunk of candidates keeps and then
+writes each chunk from its offset, so every pair lands in the slot of the
+serial pass (bit for bit the same).
 
 The thread count is numba's (``NUMBA_NUM_THREADS``, ``numba.set_num_threads``,
 ``sphimpact run --threads``); with one thread, or fewer than ``MIN_PAIRS``
