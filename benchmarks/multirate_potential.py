@@ -21,14 +21,14 @@ from pathlib import Path
 import numpy as np
 import xarray as xr
 
-from sphimpact.physics.eos import C0, GAMMA, RHO0
+from sphimpact.cases.setup import builder_inputs
+from sphimpact.physics.eos import C0, GAMMA, RHO0, eos_sound_speed
 from sphimpact.workflow.analysis import scene_of
 
 
 def particle_dt(ph, rho, h, eos, cfl, g):
     """Each particle's acoustic (and gravity) limit of one snapshot."""
-    c = eos[ph, C0] * (rho / eos[ph, RHO0]) ** (0.5 * (eos[ph, GAMMA] - 1.0))
-    dt = cfl * h / c
+    dt = cfl * h / eos_sound_speed(rho, eos[ph, RHO0], eos[ph, C0], eos[ph, GAMMA])
     if g > 0:
         dt = np.minimum(dt, 0.25 * np.sqrt(h / g))
     return dt
@@ -46,7 +46,7 @@ def main():
     for path in args.runs:
         with xr.open_dataset(path, decode_times=False) as ds:
             sc = scene_of(ds)
-            eos = np.array(sc.case.build(sc).eos, dtype=float)   # the phase table
+            eos = builder_inputs(sc)[-1]      # the phase table (no particles built)
             num = sc.data["numerics"]
             cfl = float(num["cfl"])
             g = float(sc.data["scene"].get("gravity", 0.0))

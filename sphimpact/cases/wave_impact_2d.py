@@ -264,12 +264,12 @@ class WaveImpact2D(Case):
             liq = np.asarray(ds["phase"].values) == names.index("liquid")
             out["liquid_p_min"] = float(np.nanmin(np.where(liq, ds["p"].values, np.inf)))
         if "pocket_pressure" in ds:
-            cyc = pocket_cycles(t, np.asarray(ds["pocket_pressure"].values, dtype=float))
+            pp = np.asarray(ds["pocket_pressure"].values, dtype=float)
+            cyc = pocket_cycles(t, pp)
             out.update(cyc)
             # the pressure impulse of the pocket's first compression, and the wall's
             # impulse over that pulse (the first impact, apart from the later run-up)
-            pulse = pocket_pulse(t, np.asarray(ds["pocket_pressure"].values, dtype=float),
-                                 float(ds.attrs.get("p0", np.nan)), cyc)
+            pulse = pocket_pulse(t, pp, float(ds.attrs.get("p0", np.nan)), cyc)
             out.update(pulse)
             if "wall_pressure" in ds and pulse:
                 out["wall_impulse_pulse"] = wall_impulse(t, z, wp, p0, cyc["pocket_closed_at"],

@@ -38,7 +38,7 @@ from sphimpact.engine.state import particle_fields, primitives, primitives_rows
 from sphimpact.physics.fluxes import same_phase
 from sphimpact.physics.muscl import same_phase_sums_fluid
 from sphimpact.physics.renormalisation import pair_vectors_fluid
-from sphimpact.physics.shifting import (kernel_sums_finish, kernel_sums_same, kernel_sums_start,
+from sphimpact.physics.shifting import (kernel_sums_finish, kernel_sums_pairs, kernel_sums_start,
                                         shifting_gradient_same)
 
 MIN_PAIRS = 50000   # below this the buffers and the thread start-up cost more than they save
@@ -235,7 +235,7 @@ def kernel_sums_threaded(nt, tbuf, k_s, k_w, k_m, pi, pj, rr, ff, h, omega, gh, 
         o = tbuf[th]
         o[0, :] = 0.0
         o[1, :] = 0.0
-        kernel_sums_same(a, b, pi, pj, rr, ff, h, omega, o[0], o[1], dtag)
+        kernel_sums_pairs(a, b, pi, pj, rr, ff, h, omega, o[0], o[1], dtag)
     kernel_sums_start(h, omega, out, divr, near, dtag)
     for i in prange(out.shape[0]):
         for t in range(nt):

@@ -54,7 +54,7 @@ def kernel_sums(k_s, k_w, k_m, pi, pj, rr, ff, h, omega, gh, gomega, out, divr, 
     incomplete sum is expected, away from them it is a hole).
     Pairs: fluid [0, k_s) and [k_w, k_m), ghost [k_s, k_w) (pj = ghost)."""
     kernel_sums_start(h, omega, out, divr, near, dtag)
-    kernel_sums_same(0, k_s, pi, pj, rr, ff, h, omega, out, divr, dtag)
+    kernel_sums_pairs(0, k_s, pi, pj, rr, ff, h, omega, out, divr, dtag)
     return kernel_sums_finish(k_s, k_w, k_m, pi, pj, rr, ff, h, omega, gh, gomega, out, divr,
                               near, n_min, dtag)
 
@@ -70,9 +70,10 @@ def kernel_sums_start(h, omega, out, divr, near, dtag):
 
 
 @njit(cache=True)
-def kernel_sums_same(k0, k1, pi, pj, rr, ff, h, omega, out, divr, dtag):
-    """kernel_sums' same-phase pairs [k0, k1) into out and divr (both particles;
-    on threads for many pairs, engine/threads.py)."""
+def kernel_sums_pairs(k0, k1, pi, pj, rr, ff, h, omega, out, divr, dtag):
+    """kernel_sums' fluid pairs [k0, k1) into out and divr (both particles): the
+    same-phase pairs (on threads for many pairs, engine/threads.py), then the
+    two-phase ones."""
     d = dtag.ndim
     for k in range(k0, k1):
         i = pi[k]
@@ -91,7 +92,7 @@ def kernel_sums_finish(k_s, k_w, k_m, pi, pj, rr, ff, h, omega, gh, gomega, out,
     """kernel_sums' two-phase pairs [k_w, k_m) (which flag the interface), its
     ghost pairs [k_s, k_w), then the minima and the void count."""
     d = dtag.ndim
-    kernel_sums_same(k_w, k_m, pi, pj, rr, ff, h, omega, out, divr, dtag)
+    kernel_sums_pairs(k_w, k_m, pi, pj, rr, ff, h, omega, out, divr, dtag)
     for k in range(k_w, k_m):           # two phases: the interface
         near[pi[k]] = 1
         near[pj[k]] = 1
