@@ -1,13 +1,15 @@
-"""Benchmark: what the two effects that act through the phase table cost — the
-cavitation floor (docs/METHOD.md §3.6) and the liquid's dissipation limiter
-(low_dissipation, §2.3) — in the same-phase flux loop, and the floor in the
-primitive-variable pass.
+"""Benchmark: what the effects that act through the phase table cost — the
+cavitation floor (docs/METHOD.md §3.6), the liquid's dissipation limiter
+(low_dissipation, §2.3) and the mass-ratio limit (mass_ratio_limit, §2.8) — in
+the same-phase flux loop, and the floor in the primitive-variable pass.
 
 The 2D lattice of bench_flux_loop.py (123 x 123 = 15,129 liquid particles,
 c0 = 1,500 m/s), velocities of +-1 m/s so that rho0 c0 |du| ~ 1.5 MPa puts
 most pairs below p_cav = 2,339 Pa: the floor active on most pairs, against
 the same loop with the floor inert (PMIN = -inf, as every scene without the
-effect runs); the limiter (DLIM = 3) acting on every pair against DLIM = 0.
+effect runs); the limiter (DLIM = 3) acting on every pair against DLIM = 0; the
+mass-ratio limit set to the median pair mass ratio, so that half of the pairs
+take the contact treatment, against MRAT = inf.
 CPU time per call, best of 5, the variants alternated twice (the JIT compile
 excluded, reported apart). Run on an idle machine; compare "inert" with the
 same loop of a tree without the effects (python benchmarks/bench_flux_loop.py
@@ -26,7 +28,7 @@ from bench_flux_loop import EOS, setup  # noqa: E402
 
 from sphimpact.engine.state import primitives  # noqa: E402
 from sphimpact.physics import fluxes as F  # noqa: E402
-from sphimpact.physics.eos import DLIM, PMIN  # noqa: E402
+from sphimpact.physics.eos import DLIM, MRAT, PMIN  # noqa: E402
 
 PCAV = 2339.0
 LIMITER = 3.0       # Zhang, Hu & Adams 2017
@@ -53,6 +55,11 @@ def main():
     limited = inert.copy()
     limited[:, DLIM] = LIMITER
     dm, dom, dq = np.zeros(n), np.zeros(n), np.zeros((d, n))
+    mass = S["rho"] * S["om"]
+    ratio = np.maximum(mass[S["pi"][:k1]] / mass[S["pj"][:k1]],
+                       mass[S["pj"][:k1]] / mass[S["pi"][:k1]])
+    mass_limited = inert.copy()
+    mass_limited[:, MRAT] = np.median(ratio)
 
     def loop_args(eos):
         return (0, k1, S["pi"], S["pj"], S["rr"], S["ee"], S["av"], S["om"], S["rho"], S["u"],
@@ -71,7 +78,9 @@ def main():
     reps = max(5, int(3e6 / k1))
     variants = (("inert (PMIN = -inf, DLIM = 0)", inert),
                 ("floored (p_cav = 2339 Pa)", floored),
-                ("limited (dissipation_limiter = 3)", limited))
+                ("limited (dissipation_limiter = 3)", limited),
+                (f"mass ratio limit {np.median(ratio):.6f} ({np.mean(ratio > np.median(ratio)):.0%})",
+                 mass_limited))
     for _ in range(2):
         for label, eos in variants:
             t = best_time(F.same_vl_ac, loop_args(eos), reps)

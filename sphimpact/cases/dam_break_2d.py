@@ -181,11 +181,81 @@ class DamBreak2D(Case):
             out["sph"] <= out["band_max"] * (1 + 1e-12))
         return out
 
+    #: TrixiParticles.jl's computed dam break of the column H high and 2H wide
+    #: (validation/dam_break_2d/trixiparticles_*.csv): its front until it reaches
+    #: the far wall and its far-wall pressure at two heights (y/H of De Courcy et
+    #: al.'s sensors P3 and P4), WCSPH at H/dx = 400 the reference, WCSPH at 80
+    #: and EDAC at 400 its spread.
+    SPH_REF = "trixiparticles"
+    SPH_REF_SENSORS = {"P3": 0.1, "P4": 0.8 / 3.0}
+    SPH_REF_FRONT_T = (0.5, 2.2)     # T range of the front comparison (before the wall)
+
+    @staticmethod
+    def is_colagrossi(scene) -> bool:
+        """The column of Buchner's probe and of the TrixiParticles reference:
+        width = 2 x height, tank 5.366 H."""
+        H = scene.get("geometry.column_height")
+        return (abs(scene.get("geometry.column_width") / H - 2.0) < 1e-9
+                and abs(scene.get("geometry.tank_length") / H - 5.366) < 1e-3)
+
+    def sph_ref_sensor(self, scene):
+        """The TrixiParticles sensor at this run's probe height (within 0.5 % of
+        H), or None."""
+        y = scene.get("geometry.probe_height") / scene.get("geometry.column_height")
+        for name, ys in self.SPH_REF_SENSORS.items():
+            if abs(y - ys) < 0.005:
+                return name
+        return None
+
+    def sph_ref_comparison(self, scene, tsnap, front, t, p):
+        """For the column H high and 2H wide: the front (x/H) against
+        TrixiParticles' WCSPH at H/dx = 400 over SPH_REF_FRONT_T (largest and
+        mean relative difference, and the spread of its two other runs there),
+        and, where the probe sits at one of its sensors, the mean far-wall
+        pressure over the plateau against its three runs'. {} otherwise."""
+        import numpy as np
+
+        from sphimpact.validation import published
+        if not self.is_colagrossi(scene):
+            return {}
+        H = scene.get("geometry.column_height")
+        g = scene.get("scene.gravity")
+        rho = scene.data["phases"]["liquid"]["rho0"]
+        ts = np.sqrt(g / H)
+        ref = published(self.kind, self.SPH_REF + "_front")
+        lo, hi = self.SPH_REF_FRONT_T
+        T = ref["T"][(ref["T"] >= lo) & (ref["T"] <= min(hi, tsnap[-1] * ts))]
+        out = {}
+        if len(T):
+            z = np.interp(T, np.asarray(tsnap) * ts, np.asarray(front) / H)
+            z400 = np.interp(T, ref["T"], ref["Z_wcsph_400"])
+            err = z / z400 - 1.0
+            out["front_vs_sph_ref_max"] = float(err[np.argmax(np.abs(err))])
+            out["front_vs_sph_ref_mean"] = float(err.mean())
+            spread = np.maximum(np.abs(np.interp(T, ref["T"], ref["Z_wcsph_80"]) / z400 - 1),
+                                np.abs(np.interp(T, ref["T"], ref["Z_edac_400"]) / z400 - 1))
+            out["sph_ref_front_spread"] = float(spread.max())
+        sensor = self.sph_ref_sensor(scene)
+        a, b = self.PLATEAU
+        if sensor is not None and t[-1] * ts >= b:
+            wall = published(self.kind, self.SPH_REF + "_wall")
+            Tp = np.asarray(t) * ts
+            win = (Tp >= a) & (Tp <= b) & np.isfinite(p)
+            out["sph_ref_sensor"] = sensor
+            # the reference clips negative pressures to 0 (its sensor); the same here
+            out["wall_plateau_at_sensor"] = float(np.mean(np.clip(p[win], 0.0, None))
+                                                  / (rho * g * H))
+            rw = (wall["T"] >= a) & (wall["T"] <= b)
+            for run in ("wcsph_400", "wcsph_80", "edac_400"):
+                out[f"sph_ref_plateau_{run}"] = float(np.mean(wall[f"{sensor}_{run}"][rw]))
+        return out
+
     def summary(self, ds, scene):
         """Dam-break metrics (SI and dimensionless with H = column height):
         the time the front reaches the far wall (t sqrt(g/H)), the front
         position at t sqrt(g/H) = 1, 2 (x/H), the far-wall pressure's first
-        peak (p / rho g H) and its time."""
+        peak (p / rho g H) and its time; for the column H high and 2H wide the
+        comparison with TrixiParticles' computation (sph_ref_comparison)."""
         import numpy as np
         H = scene.get("geometry.column_height")
         g = scene.get("scene.gravity")
@@ -224,6 +294,8 @@ class DamBreak2D(Case):
             out["wall_peak"] = float(p[k] / (rho * g * H))
             out["wall_peak_time"] = float(t[k] * ts)
             out.update(self.wall_pressure_metrics(t * ts, p / (rho * g * H)))
+        if "x" in ds:
+            out.update(self.sph_ref_comparison(scene, tsnap, front, t, p))
         return out
 
     #: Windows of the far-wall pressure (T = t sqrt(g/H)): the rise (first

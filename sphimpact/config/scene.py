@@ -71,7 +71,8 @@ def integrators() -> dict:
 
 
 #: Keys of a ``[phases.<name>]`` table, in canonical order, and which are required.
-_PHASE_KEYS = ("eos", "rho0", "c0", "gamma", "p_ref", "p_cavitation", "dissipation_limiter")
+_PHASE_KEYS = ("eos", "rho0", "c0", "gamma", "p_ref", "p_cavitation", "dissipation_limiter",
+               "max_mass_ratio")
 _PHASE_REQUIRED = ("rho0", "c0", "gamma")
 
 _PHASE_NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
@@ -114,6 +115,10 @@ _PHASE_SPECS: dict[str, Spec] = {
     "dissipation_limiter": Num("", lambda v: v > 0,
                                "must be > 0: eta in beta = min(eta max(u_L - u_R, 0), c) "
                                "(Zhang, Hu & Adams 2017 use 3)"),
+    # the mass_ratio_limit effect (physics/fluxes.py, docs/METHOD.md §2.8)
+    "max_mass_ratio": Num("", lambda v: v > 1,
+                          "must be > 1: a same-phase pair whose masses differ by more than "
+                          "this factor exchanges no mass (e.g. 16)"),
 }
 
 #: Phase keys of a Tait liquid only, and why a gas has none.

@@ -26,7 +26,7 @@ from typing import Any, Callable
 
 from sphimpact.config.specs import (Bool, Choice, Num, NumList, Spec, WallRef, err, positive,
                                     rest_pressures)
-from sphimpact.physics.phase_table import DLIM, PMIN
+from sphimpact.physics.phase_table import DLIM, MRAT, PMIN
 
 __all__ = ["Effect", "Key", "WorkArray", "Column", "EFFECTS", "EFFECT_NAMES", "SWITCH_NAMES",
            "KEY_PATHS",
@@ -491,6 +491,15 @@ EFFECTS: tuple[Effect, ...] = (
         check=_check_low_dissipation,
         switch=False,
         phase_column=(DLIM, 0.0),         # eta = 0: the plain acoustic solver
+    ),
+    Effect(
+        "mass_ratio_limit",
+        "no ALE mass flux in a same-phase pair whose masses differ by more than the phase's "
+        "phases.<name>.max_mass_ratio: such a pair takes the contact interface of a two-phase "
+        "pair, so that no particle is drained far below its neighbours (physics/fluxes.py)",
+        implied=_phase_gives("max_mass_ratio"),
+        switch=False,
+        phase_column=(MRAT, math.inf),    # inf: every same-phase pair exchanges mass
     ),
     Effect(
         "wall_muscl",

@@ -16,6 +16,10 @@ pressure cut-off model (e.g. Liu, Khoo & Xie 2004); column PMIN holds p_cav,
 Low dissipation (the ``low_dissipation`` effect, docs/METHOD.md §2.3): column
 DLIM holds a liquid's dissipation limiter eta of the acoustic Riemann solver
 (Zhang, Hu & Adams 2017), 0 for a phase without it (the full upwind dissipation).
+
+Mass-ratio limit (the ``mass_ratio_limit`` effect, docs/METHOD.md §2.8): column
+MRAT holds a phase's largest mass ratio of a same-phase pair that still exchanges
+mass (physics/fluxes.py), inf for a phase without it (every pair exchanges).
 """
 from __future__ import annotations
 
@@ -23,8 +27,8 @@ import numpy as np
 from numba import njit
 
 # Columns of the phase table (defined in physics/phase_table.py, numpy-free).
-from sphimpact.physics.phase_table import (C0, DLIM, GAMMA, KCOEF, N_EOS_COLUMNS,  # noqa: F401
-                                           PBG, PMIN, PREF, RHO0)
+from sphimpact.physics.phase_table import (C0, DLIM, GAMMA, KCOEF, MRAT,  # noqa: F401
+                                           N_EOS_COLUMNS, PBG, PMIN, PREF, RHO0)
 
 
 @njit(cache=True)
@@ -180,10 +184,12 @@ def phase_table(phases: list[dict]) -> np.ndarray:
     """Build the (n_phase, N_EOS_COLUMNS) table from resolved phase dicts
     (keys rho0, c0, gamma and p_ref; p_ref = K for a perfect gas; optional
     p_cavitation, else -inf; optional dissipation_limiter, else 0; the
-    background pressure PBG 0: set by a builder with refinement zones)."""
+    background pressure PBG 0: set by a builder with refinement zones;
+    optional max_mass_ratio, else inf)."""
     table = np.zeros((len(phases), N_EOS_COLUMNS))
     for k, ph in enumerate(phases):
         kcoef = ph["rho0"] * ph["c0"] ** 2 / ph["gamma"]
         table[k] = (ph["rho0"], ph["c0"], ph["gamma"], ph["p_ref"], kcoef,
-                    ph.get("p_cavitation", -np.inf), ph.get("dissipation_limiter", 0.0), 0.0)
+                    ph.get("p_cavitation", -np.inf), ph.get("dissipation_limiter", 0.0), 0.0,
+                    ph.get("max_mass_ratio", np.inf))
     return table

@@ -23,6 +23,10 @@ For a pair (i, j) with e = e_ij, A = A_ij, w = omega_i omega_j:
                that of the fluid particle's phase where the particle leaves the
                wall (no upwind term there); an approaching wall pair and
                interface pairs keep the full upwind term.
+  mass ratio   a same-phase pair whose masses m = rho omega differ by more than
+  limit        the phase's max_mass_ratio (eos.MRAT, inf without one) takes the
+               two-phase treatment above (no mass flux), so that the SPH-ALE
+               mass fluxes cannot drain a particle far below its neighbours.
 
 Pair terms of fluid pairs are antisymmetric, so mass and momentum are
 conserved to round-off. The loops below are *how* the pairs run (serial
@@ -38,13 +42,13 @@ from numba import njit
 
 from sphimpact.jit import variant
 
-from sphimpact.physics.eos import (RHO0, C0, GAMMA, PBG, PMIN, PREF, DLIM,
+from sphimpact.physics.eos import (RHO0, C0, GAMMA, PBG, PMIN, PREF, DLIM, MRAT,
                                    density_sound_constants, eos_density_sound,
                                    eos_density_sound_near)
 from sphimpact.physics.muscl import MINMOD, VANLEER, limited_states
 from sphimpact.physics.walls import ghost_slopes
-from sphimpact.physics.riemann import (acoustic_sample_lim, acoustic_star_lim, exact_sample,
-                                       exact_star)
+from sphimpact.physics.riemann import (acoustic_contact, acoustic_sample_lim, acoustic_star_lim,
+                                       exact_sample, exact_star)
 
 ACOUSTIC, EXACT = 0, 1
 RIEMANN_SOLVERS = {"acoustic": ACOUSTIC, "exact": EXACT}
@@ -158,18 +162,48 @@ def same_phase_loop(muscl: bool, limiter: int, riemann: int, hydrostatic: bool):
                     uln += bul[q, a] * ee[a, k]
                     urn += bur[q, a] * ee[a, k]
                     s += vm[a] * ee[a, k]
+                ph = phasee[i]
+                mi = rhoe[i] * omegae[i]
+                mj = rhoe[j] * omegae[j]
+                mr = eos[ph, MRAT]
+                if mi * mr < mj or mj * mr < mi:
+                    # [mass_ratio_limit] masses more unequal than the phase's limit (inf:
+                    # none) exchange none: the interface moves with the contact, as a
+                    # two-phase pair's (contact_loop; METHOD §2.8)
+                    if riemann == ACOUSTIC:
+                        ps, us = acoustic_contact(brl[q], uln, pl, bcl[q], brr[q], urn, pr,
+                                                  bcr[q], eos[ph, DLIM])
+                    else:
+                        ps, us, _, _ = exact_star(
+                            brl[q], uln, brr[q], urn,
+                            eos[ph, RHO0], eos[ph, C0], eos[ph, GAMMA], eos[ph, PREF],
+                            eos[ph, RHO0], eos[ph, C0], eos[ph, GAMMA], eos[ph, PREF])
+                    if ps < eos[ph, PMIN]:
+                        ps = eos[ph, PMIN]
+                    w = omegae[i] * omegae[j]
+                    pq = ps - eos[ph, PBG]
+                    vi = 0.0    # (u* e - v0_i).A
+                    vj = 0.0
+                    for a in range(d):
+                        fq = 2.0 * w * pq * av[a, k]
+                        dq[a, i] -= fq
+                        dq[a, j] += fq
+                        vi += (us * ee[a, k] - v0e[a, i]) * av[a, k]
+                        vj += (us * ee[a, k] - v0e[a, j]) * av[a, k]
+                    domega[i] += 2.0 * w * vi
+                    domega[j] -= 2.0 * w * vj
+                    continue
                 if riemann == ACOUSTIC:
                     # [low_dissipation] the phase's limiter (0: none; METHOD §2.3)
                     rE, unE, pE, side = acoustic_sample_lim(s, brl[q], uln, pl, bcl[q], brr[q],
-                                                            urn, pr, bcr[q], eos[phasee[i], DLIM])
+                                                            urn, pr, bcr[q], eos[ph, DLIM])
                 else:
-                    ph = phasee[i]
                     rE, unE, pE, side = exact_sample(
                         s, brl[q], uln, brr[q], urn,
                         eos[ph, RHO0], eos[ph, C0], eos[ph, GAMMA], eos[ph, PREF],
                         eos[ph, RHO0], eos[ph, C0], eos[ph, GAMMA], eos[ph, PREF])
                 # [cavitation] no tension below the phase's p_cav (-inf: none; METHOD §3.6)
-                pc = eos[phasee[i], PMIN]
+                pc = eos[ph, PMIN]
                 if pE < pc:
                     pE = pc
                 # u_E: normal part from the Riemann problem, tangential part upwind

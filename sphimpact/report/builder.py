@@ -141,6 +141,9 @@ class RunData:
         items.append(("effects", str(self.row.get("effects", ""))))
         return tuple(items)
 
+    #: Phase keys that are numerics, not physics (the mass_ratio_limit effect's).
+    NUMERICAL_PHASE_KEYS = ("max_mass_ratio",)
+
     def physics(self) -> tuple:
         """Everything of the scene but numerics, output and the name, with the
         Froude-scaled quantities brought back to full scale where needed."""
@@ -151,7 +154,8 @@ class RunData:
                 p = path + (k,)
                 if isinstance(v, dict):
                     walk(v, p)
-                elif p[0] not in ("numerics", "output", "effects") and p != ("scene", "name"):
+                elif (p[0] not in ("numerics", "output", "effects") and p != ("scene", "name")
+                      and not (p[0] == "phases" and p[-1] in self.NUMERICAL_PHASE_KEYS)):
                     flat.append((".".join(p), repr(v)))
         walk(self.scene.data, ())
         return tuple(flat)

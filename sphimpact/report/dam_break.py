@@ -40,8 +40,8 @@ def section_dam_break(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
     from sphimpact.validation import published, source_note
     if not runs:
         return None
-    fig = figs.figure(8.0, 9.0)
-    ax_mm, ax_p, ax_x = fig.subplots(3, 1)
+    fig = figs.figure(8.0, 12.0)
+    ax_mm, ax_p, ax_s, ax_x = fig.subplots(4, 1)
     for name, mk in zip(_LABELS, ("o", "s", "^")):
         dd = published("dam_break_2d", name)
         ax_mm.plot(dd["T"], dd["Z"], mk, ms=4, mfc="none", color="k", label=_LABELS[name])
@@ -50,6 +50,12 @@ def section_dam_break(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
                label="Koshizuka & Oka 1996, MPS computation")
     bu = published("dam_break_2d", "buchner_2002")
     ax_p.plot(bu["T"], bu["P"], "o", ms=3, mfc="none", color="k", label="Buchner 2002")
+    # TrixiParticles' computation of the column H high and 2H wide (another SPH code)
+    tf = published("dam_break_2d", "trixiparticles_front")
+    tw = published("dam_break_2d", "trixiparticles_wall")
+    ax_x.plot(tf["T"], tf["Z_wcsph_400"], "k--", lw=1.0,
+              label="TrixiParticles WCSPH, H/dx = 400 (column 2H wide)")
+    sensors = {}
     rows = []
     for k, r in enumerate(runs):
         d = _series(sweep, r)
@@ -65,6 +71,11 @@ def section_dam_break(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
         if sc.case.is_martin_moyce(sc):
             ax_mm.plot(d["tsnap"] * np.sqrt(2 * g / a), d["front"] / a, color=colour, lw=1.4,
                        label=label)
+        elif sc.case.sph_ref_sensor(sc) is not None:
+            sensor = sc.case.sph_ref_sensor(sc)
+            sensors[sensor] = sc.get("geometry.probe_height") / H
+            ax_s.plot(d["time"] * ts, d["p_wall"] / (rho * g * H), color=colour, lw=1.0,
+                      label=f"{label}, at {sensor}")
         else:
             ax_p.plot(d["time"] * ts, d["p_wall"] / (rho * g * H), color=colour, lw=1.0,
                       label=label)
@@ -77,18 +88,30 @@ def section_dam_break(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
     ax_p.set_ylabel("p / (rho g H), far wall at 0.2 H")
     ax_p.set_title("column 2H wide, H high, tank 5.366 H (acoustic spikes clipped)", fontsize=9)
     ax_p.set_ylim(-0.5, 1.5)
+    for sensor, ys in sorted(sensors.items()):
+        ax_s.plot(tw["T"], tw[f"{sensor}_wcsph_400"], "k--" if sensor == "P3" else "k:", lw=1.0,
+                  label=f"TrixiParticles WCSPH H/dx = 400, {sensor} ({ys:.3g} H)")
+    ax_s.set_xlabel("t sqrt(g/H)")
+    ax_s.set_ylabel("p / (rho g H), far wall")
+    ax_s.set_title("the same column at TrixiParticles' sensors (De Courcy et al. 2024)",
+                   fontsize=9)
+    ax_s.set_xlim(0.0, 7.0)
+    ax_s.set_ylim(-0.5, 1.5)
     ax_x.set_xlabel("t sqrt(g/H)")
     ax_x.set_ylabel("x_front / H")
-    for ax in (ax_mm, ax_p, ax_x):
+    for ax in (ax_mm, ax_p, ax_s, ax_x):
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7)
     out = ["<p>Liquid only: a free surface at the ambient pressure, gauge pressures "
            "(docs/METHOD.md &sect;3.8, &sect;8.7). Top: the surge front (the largest x of the "
            "particles within 4 spacings of the floor) of the column a wide and 2a high, "
            "against the experiments (their spread: two column sizes and two "
-           "laboratories). Middle: the far-wall pressure of the column H high and 2H wide, "
-           "0.2 H above the floor, against Buchner's measurement. Bottom: every run's "
-           "front.</p>",
+           "laboratories). Second: the far-wall pressure of the column H high and 2H wide, "
+           "0.2 H above the floor, against Buchner's measurement. Third: the same column's "
+           "far-wall pressure at 0.1 H and 0.267 H against the computation of another SPH "
+           "code (TrixiParticles.jl, weakly compressible SPH at H/dx = 400: a converged "
+           "computation, not an experiment). Bottom: every run's front, with "
+           "TrixiParticles' for the column 2H wide.</p>",
            figs.save_fig(fig, "dam_break", "dam-break front and wall pressure",
                          "Dam break: surge front and far-wall pressure against the "
                          "published experiments.")]
@@ -101,7 +124,12 @@ def section_dam_break(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
                f'the column 2a high the largest '
                f'and the mean relative difference of Z to Martin &amp; Moyce\'s a = 2.25 in '
                f'set and how many of its points lie inside the band of the three '
-               f'experiments.</p>')
+               f'experiments; for the column 2H wide the largest and the mean relative '
+               f'difference of its front to TrixiParticles\' WCSPH at H/dx = 400 over '
+               f'0.5 &le; t&radic;(g/H) &le; 2.2 (before the far wall; its own runs at '
+               f'H/dx = 80 and EDAC differ from it by up to the spread shown), and where the '
+               f'probe sits at one of its sensors the plateau mean there against its '
+               f'runs\'.</p>')
     out.append(_html_table(table, {"case": "case", "dx_m": "dx [m]",
                                    "front_at_1": "x/H at 1", "front_at_2": "x/H at 2",
                                    "front_arrival": "arrival", "wall_rise": "rise",
@@ -110,11 +138,20 @@ def section_dam_break(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
                                    "wall_peak": "wall peak", "wall_peak_time": "at", "front_error_max": "front max err",
                                    "front_error_mean": "front mean err",
                                    "front_in_band": "in band", "front_points": "of",
+                                   "front_vs_sph_ref_max": "front vs Trixi max",
+                                   "front_vs_sph_ref_mean": "mean",
+                                   "sph_ref_front_spread": "Trixi spread",
+                                   "sph_ref_sensor": "sensor",
+                                   "wall_plateau_at_sensor": "plateau there",
+                                   "sph_ref_plateau_wcsph_400": "Trixi 400",
+                                   "sph_ref_plateau_wcsph_80": "Trixi 80",
+                                   "sph_ref_plateau_edac_400": "Trixi EDAC",
                                    "wall_s": "wall [s]"}))
     out.extend(_fields(sweep, runs, figs))
     out.append("<p>Sources: " + "; ".join(
         _esc(source_note("dam_break_2d", n))
-        for n in list(_LABELS) + ["koshizuka_oka_1996_mps", "buchner_2002"]) + "</p>")
+        for n in list(_LABELS) + ["koshizuka_oka_1996_mps", "buchner_2002",
+                                  "trixiparticles_front"]) + "</p>")
     return "\n".join(out)
 
 
