@@ -200,7 +200,9 @@ class DamBreak2D(Case):
 
     def sph_ref_sensor(self, scene):
         """The TrixiParticles sensor at this run's probe height (within 0.5 % of
-        H), or None."""
+        H) for the column H high and 2H wide, or None."""
+        if not self.is_colagrossi(scene):
+            return None
         y = scene.get("geometry.probe_height") / scene.get("geometry.column_height")
         for name, ys in self.SPH_REF_SENSORS.items():
             if abs(y - ys) < 0.005:

@@ -119,3 +119,44 @@ def test_dam_break_reaches_the_far_wall_when_buchner_measured_it():
     arrival = res.snapshot_time[np.argmax(front >= 1.6098 - 0.03)] * ts
     assert 2.4 < arrival <= m["wall_rise"] + 0.05
     assert np.max(np.abs(res.phase_mass / res.phase_mass[:, :1] - 1.0)) < 1e-12
+    # against TrixiParticles' converged WCSPH front of the same column (H/dx = 400):
+    # measured -9.1 % at most here, -4.2 % at H/dx = 40 and -1.7 % at 80 (first-order
+    # convergence, docs/METHOD.md §8.7); behind it, by less than 12 %
+    cmp = scene.case.sph_ref_comparison(scene, res.snapshot_time, front, res.time,
+                                        res.probe_pressure[0])
+    assert -0.12 < cmp["front_vs_sph_ref_max"] < 0.0
+    assert cmp["front_vs_sph_ref_max"] <= cmp["front_vs_sph_ref_mean"] < 0.0
+
+
+def test_sph_reference_tables_and_comparison():
+    """TrixiParticles' tables: its three runs' fronts within 1 % of each other
+    up to T = 2.2 (its convergence, the spread the summary reports: 0.96 %), the front and wall
+    pressure at its sensors in range; the comparison of its own front (scaled
+    to H = 0.3 m) gives 0, of that front 2 % ahead +2 %; the sensors are found
+    at 0.1 H and 0.267 H of the default column only."""
+    fr = published("dam_break_2d", "trixiparticles_front")
+    wall = published("dam_break_2d", "trixiparticles_wall")
+    win = fr["T"] <= 2.2              # the comparison's window (before the far wall)
+    for run in ("Z_wcsph_80", "Z_edac_400"):
+        assert np.max(np.abs(fr[run][win] / fr["Z_wcsph_400"][win] - 1.0)) < 0.01
+    # the column 2H wide: its outermost particle half a spacing (H/400) inside
+    assert fr["Z_wcsph_400"][0] == pytest.approx(2.0 - 0.5 / 400, abs=1e-5)
+    assert np.all(np.diff(fr["Z_wcsph_400"]) >= 0.0) and fr["Z_wcsph_400"][-1] < 5.366
+    assert np.all(wall["P3_wcsph_400"] >= 0.0) and np.all(wall["P4_wcsph_400"] < 3.0)
+    assert "TrixiParticles" in source_note("dam_break_2d", "trixiparticles_front")
+    H, g = 0.3, 9.81
+    ts = np.sqrt(g / H)
+    t = fr["T"] / ts
+    p = np.zeros_like(t)
+    for probe, sensor in ((0.03, "P3"), (0.08, "P4"), (0.06, None)):
+        scene = load_scene("dam_break_2d", [f"geometry.probe_height={probe}"])
+        assert scene.case.sph_ref_sensor(scene) == sensor
+    scene = load_scene("dam_break_2d")
+    for scale, err in ((1.0, 0.0), (1.02, 0.02)):
+        cmp = scene.case.sph_ref_comparison(scene, t, scale * fr["Z_wcsph_400"] * H, t, p)
+        assert cmp["front_vs_sph_ref_max"] == pytest.approx(err, abs=1e-12)
+        assert cmp["front_vs_sph_ref_mean"] == pytest.approx(err, abs=1e-12)
+    mm = load_scene("dam_break_2d", MM + [f"geometry.probe_height={0.1 * 2 * A}",
+                                          f"numerics.dx={A / 20}"])
+    assert mm.case.sph_ref_sensor(mm) is None
+    assert mm.case.sph_ref_comparison(mm, t, fr["Z_wcsph_400"] * H, t, p) == {}
