@@ -163,10 +163,9 @@ def same_phase_loop(muscl: bool, limiter: int, riemann: int, hydrostatic: bool):
                     urn += bur[q, a] * ee[a, k]
                     s += vm[a] * ee[a, k]
                 ph = phasee[i]
-                mi = rhoe[i] * omegae[i]
-                mj = rhoe[j] * omegae[j]
                 mr = eos[ph, MRAT]
-                if mi * mr < mj or mj * mr < mi:
+                if mr < np.inf and (rhoe[i] * omegae[i] * mr < rhoe[j] * omegae[j]
+                                    or rhoe[j] * omegae[j] * mr < rhoe[i] * omegae[i]):
                     # [mass_ratio_limit] masses more unequal than the phase's limit (inf:
                     # none) exchange none: the interface moves with the contact, as a
                     # two-phase pair's (contact_loop; METHOD §2.8)
