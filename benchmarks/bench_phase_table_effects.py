@@ -58,8 +58,9 @@ def main():
     mass = S["rho"] * S["om"]
     ratio = np.maximum(mass[S["pi"][:k1]] / mass[S["pj"][:k1]],
                        mass[S["pj"][:k1]] / mass[S["pi"][:k1]])
+    median_ratio = np.median(ratio)
     mass_limited = inert.copy()
-    mass_limited[:, MRAT] = np.median(ratio)
+    mass_limited[:, MRAT] = median_ratio
 
     def loop_args(eos):
         return (0, k1, S["pi"], S["pj"], S["rr"], S["ee"], S["av"], S["om"], S["rho"], S["u"],
@@ -79,7 +80,7 @@ def main():
     variants = (("inert (PMIN = -inf, DLIM = 0)", inert),
                 ("floored (p_cav = 2339 Pa)", floored),
                 ("limited (dissipation_limiter = 3)", limited),
-                (f"mass ratio limit {np.median(ratio):.6f} ({np.mean(ratio > np.median(ratio)):.0%})",
+                (f"mass ratio limit {median_ratio:.6f} ({np.mean(ratio > median_ratio):.0%})",
                  mass_limited))
     for _ in range(2):
         for label, eos in variants:

@@ -238,18 +238,15 @@ class DamBreak2D(Case):
                                 np.abs(np.interp(T, ref["T"], ref["Z_edac_400"]) / z400 - 1))
             out["sph_ref_front_spread"] = float(spread.max())
         sensor = self.sph_ref_sensor(scene)
-        a, b = self.PLATEAU
-        if sensor is not None and t[-1] * ts >= b:
+        if sensor is not None and t[-1] * ts >= self.PLATEAU[1]:
             wall = published(self.kind, self.SPH_REF + "_wall")
-            Tp = np.asarray(t) * ts
-            win = (Tp >= a) & (Tp <= b) & np.isfinite(p)
             out["sph_ref_sensor"] = sensor
             # the reference clips negative pressures to 0 (its sensor); the same here
-            out["wall_plateau_at_sensor"] = float(np.mean(np.clip(p[win], 0.0, None))
-                                                  / (rho * g * H))
-            rw = (wall["T"] >= a) & (wall["T"] <= b)
+            out["wall_plateau_at_sensor"] = self._rise_and_plateau(
+                np.asarray(t) * ts, np.clip(np.asarray(p) / (rho * g * H), 0.0, None))[1]
             for run in ("wcsph_400", "wcsph_80", "edac_400"):
-                out[f"sph_ref_plateau_{run}"] = float(np.mean(wall[f"{sensor}_{run}"][rw]))
+                out[f"sph_ref_plateau_{run}"] = self._rise_and_plateau(
+                    wall["T"], wall[f"{sensor}_{run}"])[1]
         return out
 
     def summary(self, ds, scene):

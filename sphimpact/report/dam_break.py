@@ -71,8 +71,7 @@ def section_dam_break(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
         if sc.case.is_martin_moyce(sc):
             ax_mm.plot(d["tsnap"] * np.sqrt(2 * g / a), d["front"] / a, color=colour, lw=1.4,
                        label=label)
-        elif sc.case.sph_ref_sensor(sc) is not None:
-            sensor = sc.case.sph_ref_sensor(sc)
+        elif (sensor := sc.case.sph_ref_sensor(sc)) is not None:
             sensors[sensor] = sc.get("geometry.probe_height") / H
             ax_s.plot(d["time"] * ts, d["p_wall"] / (rho * g * H), color=colour, lw=1.0,
                       label=f"{label}, at {sensor}")
