@@ -75,8 +75,9 @@ def builder_inputs(scene):
     """What every builder starts from: (the [geometry] table, dx, gravity, the
     resolved phases, their EOS table)."""
     phases = resolved_phases(scene)
+    approach = bool(scene.data["numerics"].get("wall_approach_upwind", False))
     return (scene.data["geometry"], scene.data["numerics"]["dx"], scene.data["scene"]["gravity"],
-            phases, phase_table(phases))
+            phases, phase_table(phases, wall_approach=approach))
 
 
 def pack_state(x, omega, mass, vel):

@@ -109,7 +109,10 @@ class Engine:
         gvec = np.zeros(d)
         gvec[-1] = -self.grav     # gravity acts along -x_d (vertical = last axis)
         self.switches = switches_for(scene, self.effects)
-        self.shift = float(key_value(scene, "numerics.shifting_coefficient"))
+        # C_s of the Fickian shift; 0 when only the wall standoff uses the
+        # transport-velocity block (numerics.shifting = false: v0 = u, then limited)
+        self.shift = (float(key_value(scene, "numerics.shifting_coefficient"))
+                      if key_value(scene, "numerics.shifting") else 0.0)
         walls = setup.walls if self.switches.walls else np.zeros((0, 3, d))
         probe_pts = np.array([pr.point for pr in setup.probes], dtype=float).reshape(
             len(setup.probes), d)

@@ -117,6 +117,7 @@ MODE_ADVANCE, MODE_RHS, MODE_DT = 0, 1, 2
 
 KREFLECT = key_index("numerics.wall_reflection")   # their values in par.keys
 KSTANDOFF = key_index("numerics.wall_standoff")
+KSURFACE = key_index("numerics.shifting_surface")
 WL = effect_index("walls")          # their rows in par.effect_rows
 WM = effect_index("wall_motion")
 SW = effect_index("spring_wall")
@@ -384,19 +385,20 @@ def stepper(sw: Switches):
                 if SHIFTING:
                     if not sync:
                         phase_speed_max(u, phase, ws.umax)   # U_k (the driver's under MPI)
-                    # the same-phase gradient sum on one or nsh threads, then the rest
+                    # the same-phase gradient sum on one or nsh threads, then the rest;
+                    # none without a Fickian shift (par.shift = 0: the standoff alone, v0 = u)
                     ws.sgrad.fill(0.0)
                     nsh = thread_count(k0, k_s, ws.tbuf.shape[0], par.nthr)
-                    if nsh == 1:
+                    if par.shift > 0.0 and nsh == 1:
                         shifting_gradient_same(k0, k_s, pi, pj, rr, ee, ff, h, omega, ws.sgrad,
                                                dtag)
-                    else:
+                    elif par.shift > 0.0:
                         shifting_threaded(nsh, ws.tbuf, k0, k_s, pi, pj, rr, ee, ff, h, omega,
                                           dtag)
                         reduce_rows(ws.tbuf, nsh, k0, ws.sgrad)
                     shifting_finish(k_s, k_ws, k_w, k_m, pi, pj, rr, ee, ff, h, omega, nl.g_h,
                                     nl.g_omega, u, phase, ws.umax, par.shift, ws.sgrad, ws.sflag,
-                                    ws.v0s, dtag)
+                                    ws.v0s, ws.divr, par.keys[KSURFACE] > 0.5, dtag)
                     v0 = ws.v0s
                     if WALLS and par.keys[KSTANDOFF] > 0.0:
                         # numerics.wall_standoff: v0 keeps particles off the walls

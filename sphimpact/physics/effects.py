@@ -214,11 +214,12 @@ def _check_wall_panel(case, data: dict) -> None:
 
 
 def _check_standoff(case, data: dict) -> None:
-    """The wall standoff is a correction of the shifted transport velocity."""
+    """The surface rule restricts the Fickian shift: it needs numerics.shifting
+    (the wall standoff does not: it corrects v0 = u as well as a shifted v0)."""
     num = data.get("numerics", {})
-    if num.get("wall_standoff", 0.0) > 0 and not num.get("shifting", False):
-        raise err("numerics.wall_standoff", "corrects the transport velocity of shifting: set "
-                                            "numerics.shifting = true, or wall_standoff = 0")
+    if num.get("shifting_surface", False) and not num.get("shifting", False):
+        raise err("numerics.shifting_surface", "is a rule of shifting: set numerics.shifting "
+                                               "= true, or shifting_surface = false")
 
 
 def muscl_on(data: dict) -> bool:
@@ -229,8 +230,13 @@ def muscl_on(data: dict) -> bool:
 
 
 def _check_wall_muscl(case, data: dict) -> None:
-    """MUSCL on the wall pairs needs MUSCL's gradients, and the plain wall loop."""
+    """MUSCL on the wall pairs needs MUSCL's gradients, and the plain wall loop;
+    the approach rule is one of its wall pairs."""
     if not data.get("numerics", {}).get("wall_muscl", False):
+        if data.get("numerics", {}).get("wall_approach_upwind", False):
+            raise err("numerics.wall_approach_upwind", "is a rule of the MUSCL wall pairs: set "
+                                                       "numerics.wall_muscl = true, or "
+                                                       "wall_approach_upwind = false")
         return
     if not muscl_on(data):
         raise err("numerics.wall_muscl", "reconstructs with MUSCL's gradients: set "
@@ -335,10 +341,14 @@ EFFECTS: tuple[Effect, ...] = (
     ),
     Effect(
         "shifting",
-        "particle shifting in the transport velocity, none across the interface "
-        "(physics/shifting.py); with numerics.wall_standoff, no approach to the walls "
-        "closer than that fraction of the spacing (physics/walls.py)",
-        implied=lambda scene: bool(key_value(scene, "numerics.shifting")),
+        "the transport velocity v0 = u + du: particle shifting (numerics.shifting), none "
+        "across the interface, with numerics.shifting_surface none within a support of a "
+        "free surface (physics/shifting.py); with numerics.wall_standoff, alone or with the "
+        "shift, no approach to the walls closer than that fraction of the spacing "
+        "(physics/walls.py)",
+        # the transport-velocity block: the Fickian shift, or the wall standoff alone
+        implied=lambda scene: (bool(key_value(scene, "numerics.shifting"))
+                               or key_value(scene, "numerics.wall_standoff") > 0),
         keys=(Key("numerics.shifting", Bool(), False),
               Key("numerics.shifting_coefficient",
                   Num("", lambda v: 0 < v <= 10, "must be in (0, 10] (shifting velocity "
@@ -346,7 +356,8 @@ EFFECTS: tuple[Effect, ...] = (
                   2.0),
               Key("numerics.wall_standoff",
                   Num("", lambda v: 0 <= v < 1, "must be in [0, 1) (a fraction of the particle "
-                                                "spacing; 0: off)"), 0.0)),
+                                                "spacing; 0: off)"), 0.0),
+              Key("numerics.shifting_surface", Bool(), False)),
         arrays=(WorkArray("v0s", lambda d, n, nt: (d, n), fill=0.0,
                           doc="transport velocity v0 = u + du"),
                 WorkArray("sgrad", lambda d, n, nt: (d, n), doc="concentration gradient"),
@@ -505,10 +516,14 @@ EFFECTS: tuple[Effect, ...] = (
         "wall_muscl",
         "MUSCL states on the wall pairs of a phase too: the ghost's gradient is its source's "
         "mirrored, so a wall or symmetry plane is no more dissipative than the interior "
-        "(physics/fluxes.py contact_loop, physics/walls.py ghost_slopes)",
+        "(physics/fluxes.py contact_loop, physics/walls.py ghost_slopes); with "
+        "numerics.wall_approach_upwind, a particle approaching its own mirror keeps the "
+        "first-order state there (the wall's impermeability)",
         implied=lambda scene: (bool(key_value(scene, "numerics.wall_muscl"))
                                and scene.case.has_walls(scene.data)),
-        keys=(Key("numerics.wall_muscl", Bool(), False),),
+        keys=(Key("numerics.wall_muscl", Bool(), False),
+              # read through the phase table's WAPP column (cases/setup.builder_inputs)
+              Key("numerics.wall_approach_upwind", Bool(), False)),
         halo_supports=2,     # a wall pair reads the gradient of the ghost's source j
         check=_check_wall_muscl,
     ),

@@ -20,6 +20,10 @@ DLIM holds a liquid's dissipation limiter eta of the acoustic Riemann solver
 Mass-ratio limit (the ``mass_ratio_limit`` effect, docs/METHOD.md §2.8): column
 MRAT holds a phase's largest mass ratio of a same-phase pair that still exchanges
 mass (physics/fluxes.py), inf for a phase without it (every pair exchanges).
+
+Wall approach (``numerics.wall_approach_upwind``, docs/METHOD.md §3.2): column
+WAPP is 1 when a particle that approaches its own mirror takes the first-order
+wall state with ``wall_muscl`` (physics/fluxes.py contact_loop), else 0.
 """
 from __future__ import annotations
 
@@ -28,7 +32,7 @@ from numba import njit
 
 # Columns of the phase table (defined in physics/phase_table.py, numpy-free).
 from sphimpact.physics.phase_table import (C0, DLIM, GAMMA, KCOEF, MRAT,  # noqa: F401
-                                           N_EOS_COLUMNS, PBG, PMIN, PREF, RHO0)
+                                           N_EOS_COLUMNS, PBG, PMIN, PREF, RHO0, WAPP)
 
 
 @njit(cache=True)
@@ -180,16 +184,17 @@ def cavitating_internal_energy(rho, rho0, c0, gamma, pref, pcav):
     return float(eos_internal_energy(rc, rho0, c0, gamma, pref)) + pcav * (1.0 / rc - 1.0 / rho)
 
 
-def phase_table(phases: list[dict]) -> np.ndarray:
+def phase_table(phases: list[dict], wall_approach: bool = False) -> np.ndarray:
     """Build the (n_phase, N_EOS_COLUMNS) table from resolved phase dicts
     (keys rho0, c0, gamma and p_ref; p_ref = K for a perfect gas; optional
     p_cavitation, else -inf; optional dissipation_limiter, else 0; the
     background pressure PBG 0: set by a builder with refinement zones;
-    optional max_mass_ratio, else inf)."""
+    optional max_mass_ratio, else inf); WAPP 1 for every phase with
+    ``wall_approach`` (numerics.wall_approach_upwind), else 0."""
     table = np.zeros((len(phases), N_EOS_COLUMNS))
     for k, ph in enumerate(phases):
         kcoef = ph["rho0"] * ph["c0"] ** 2 / ph["gamma"]
         table[k] = (ph["rho0"], ph["c0"], ph["gamma"], ph["p_ref"], kcoef,
                     ph.get("p_cavitation", -np.inf), ph.get("dissipation_limiter", 0.0), 0.0,
-                    ph.get("max_mass_ratio", np.inf))
+                    ph.get("max_mass_ratio", np.inf), 1.0 if wall_approach else 0.0)
     return table

@@ -42,7 +42,7 @@ from numba import njit
 
 from sphimpact.jit import variant
 
-from sphimpact.physics.eos import (RHO0, C0, GAMMA, PBG, PMIN, PREF, DLIM, MRAT,
+from sphimpact.physics.eos import (RHO0, C0, GAMMA, PBG, PMIN, PREF, DLIM, MRAT, WAPP,
                                    density_sound_constants, eos_density_sound,
                                    eos_density_sound_near)
 from sphimpact.physics.muscl import MINMOD, VANLEER, limited_states
@@ -279,6 +279,15 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool, force: bool = Fals
             pl = pe[i]
             pr = pr_[j]
             recon = limiter >= 0 and phaser[j] == phasee[i]
+            if recon and eos[phasee[i], WAPP] > 0.0 and gsrc[j] == i:
+                # [wall_approach_upwind] the particle's own mirror, approached: the
+                # first-order state, p* = p + rho c u_n (the wall's impermeability)
+                for a in range(d):
+                    uln += ue[a, i] * ee[a, k]
+                    urn += ur[a, j] * ee[a, k]
+                recon = uln <= urn
+                uln = 0.0
+                urn = 0.0
             if recon:
                 # [wall_muscl] MUSCL states of p and u at the pair midpoint (muscl.py)
                 r = rr[k]

@@ -52,6 +52,9 @@ def kernel_sums(k_s, k_w, k_m, pi, pj, rr, ff, h, omega, gh, gomega, out, divr, 
     VOID_DIVERGENCE d, for a particle with no wall ghost and no particle of
     another phase among its neighbours (near walls and at the interface an
     incomplete sum is expected, away from them it is a hole).
+    The wall ghosts enter C_i and div r_i (at a wall the mirror completes the
+    support: div r ~ d there, and only a free surface or a hole leaves it low,
+    the test of the surface-respecting shift below).
     Pairs: fluid [0, k_s) and [k_w, k_m), ghost [k_s, k_w) (pj = ghost)."""
     kernel_sums_start(h, omega, out, divr, near, dtag)
     kernel_sums_pairs(0, k_s, pi, pj, rr, ff, h, omega, out, divr, dtag)
@@ -100,6 +103,7 @@ def kernel_sums_finish(k_s, k_w, k_m, pi, pj, rr, ff, h, omega, gh, gomega, out,
         i = pi[k]
         g = pj[k]
         out[i] += gomega[g] * kernel_w_ih(rr[k], 1.0 / (0.5 * (h[i] + gh[g])), d)
+        divr[i] += gomega[g] * rr[k] * ff[k]   # a wall completes div r (the surface test)
         near[i] = 1
     cmin = np.inf
     cbulk = np.inf
@@ -163,8 +167,17 @@ def shifting_gradient_same(k0, k1, pi, pj, rr, ee, ff, h, omega, grad, dtag):
 
 @njit(cache=True)
 def shifting_finish(k_s, k_ws, k_w, k_m, pi, pj, rr, ee, ff, h, omega, gh, gomega, u,
-                    phase, umax, coef, grad, flag, v0, dtag):
-    """The interface flags, the wall-ghost part of grad, then v0 = u + du."""
+                    phase, umax, coef, grad, flag, v0, divr, surface, dtag):
+    """The interface flags, the wall-ghost part of grad, then v0 = u + du.
+
+    With ``surface`` (numerics.shifting_surface, docs/METHOD.md §3.3) the free
+    surface is respected as the interface is: a particle whose position
+    divergence divr_i (kernel_sums: ghosts included, of the step's first
+    stage) is below VOID_DIVERGENCE d is at the surface, and it and its
+    same-phase neighbours keep du = 0 (Sun et al. 2017 leave the surface
+    particles unshifted and shift their neighbours only along it; here the
+    band of one support keeps du = 0, so the surface is moved by the flow
+    alone and the shift regularises the bulk and the wall rows)."""
     d = dtag.ndim
     n = u.shape[1]
     for i in range(n):
@@ -174,6 +187,17 @@ def shifting_finish(k_s, k_ws, k_w, k_m, pi, pj, rr, ee, ff, h, omega, gh, gomeg
         flag[pi[k]] = 1
         if k >= k_w:
             flag[pj[k]] = 1
+    if surface:
+        for i in range(n):              # 2: at the free surface
+            if flag[i] == 0 and divr[i] < VOID_DIVERGENCE * d:
+                flag[i] = 2
+        for k in range(k_s):            # 3: a same-phase neighbour of one
+            i = pi[k]
+            j = pj[k]
+            if flag[i] == 2 and flag[j] == 0:
+                flag[j] = 3
+            elif flag[j] == 2 and flag[i] == 0:
+                flag[i] = 3
     for k in range(k_s, k_w):           # wall ghosts of either phase
         i = pi[k]
         g = pj[k]

@@ -61,10 +61,15 @@ def test_tank_at_rest_stays_at_rest(tank):
 
 def test_dam_break_front_follows_martin_moyce():
     """The column a wide and 2a high at 2a/dx = 20 (200 particles) to
-    T = t sqrt(2g/a) = 4.6: the front Z = x/a within 6 % of Martin & Moyce's
-    a = 2.25 in measurement at each of its points (measured -5.0 % to +1.8 %;
-    the two column sizes they measured differ by up to 4.5 %, and the release
-    of their paper's gate delays the start), and the front only advances."""
+    T = t sqrt(2g/a) = 4.6, with the scene's wall treatment (MUSCL wall pairs,
+    first order towards a particle's own mirror, the standoff): the front lies
+    between the experiments and the gate-free computations - ahead of Martin &
+    Moyce's a = 2.25 in set by less than 12 % and nowhere behind it by more
+    than 2 % (measured +1.2 to +9.4 %; with first-order wall pairs -5.0 to
+    +1.8 %: the converged model runs ahead of the experiments, docs/METHOD.md
+    §8.7), and behind Koshizuka & Oka's MPS computation where it has data
+    (T < 3) by less than 15 % (measured 6.5 to 12.0 %); the front only
+    advances, no particle is reflected at a wall."""
     scene = load_scene("dam_break_2d", MM + [f"numerics.dx={2 * A / 20}", "numerics.t_end=0.25",
                                              "output.snapshot_every=0.005"])
     res = simulate(scene)
@@ -73,8 +78,12 @@ def test_dam_break_front_follows_martin_moyce():
     assert np.all(np.diff(front) >= -1e-12)
     cmp = scene.case.front_comparison(scene, res.snapshot_time, front)
     assert len(cmp) >= 6
-    assert np.max(np.abs(cmp["error"])) < 0.06, cmp
+    assert -0.02 < cmp["error"].min() and cmp["error"].max() < 0.12, cmp
+    m = cmp["mps"].notna()
+    vs_mps = cmp["sph"][m] / cmp["mps"][m] - 1.0
+    assert m.sum() >= 3 and -0.15 < vs_mps.min() and vs_mps.max() < 0.0, cmp
     assert np.max(np.abs(res.phase_mass / res.phase_mass[:, :1] - 1.0)) < 1e-12
+    assert np.sum(res.columns["wall_reflections"][1]) == 0
 
 
 def test_published_data_tables():
@@ -120,11 +129,12 @@ def test_dam_break_reaches_the_far_wall_when_buchner_measured_it():
     assert 2.4 < arrival <= m["wall_rise"] + 0.05
     assert np.max(np.abs(res.phase_mass / res.phase_mass[:, :1] - 1.0)) < 1e-12
     # against TrixiParticles' converged WCSPH front of the same column (H/dx = 400):
-    # measured -9.1 % at most here, -4.2 % at H/dx = 40 and -1.7 % at 80 (first-order
-    # convergence, docs/METHOD.md §8.7); behind it, by less than 12 %
+    # measured -5.4 % at most here and -2.4 % at H/dx = 40 with the scene's wall
+    # treatment (-9.1 % and -4.2 % with first-order wall pairs, docs/METHOD.md §8.7);
+    # behind it, by less than 7 %
     cmp = scene.case.sph_ref_comparison(scene, res.snapshot_time, front, res.time,
                                         res.probe_pressure[0])
-    assert -0.12 < cmp["front_vs_sph_ref_max"] < 0.0
+    assert -0.07 < cmp["front_vs_sph_ref_max"] < 0.0
     assert cmp["front_vs_sph_ref_max"] <= cmp["front_vs_sph_ref_mean"] < 0.0
 
 
@@ -160,3 +170,38 @@ def test_sph_reference_tables_and_comparison():
                                           f"numerics.dx={A / 20}"])
     assert mm.case.sph_ref_sensor(mm) is None
     assert mm.case.sph_ref_comparison(mm, t, fr["Z_wcsph_400"] * H, t, p) == {}
+
+
+def test_dam_break_standoff_runs_without_a_shift():
+    """The scene's wall standoff (numerics.wall_standoff = 0.5) with
+    numerics.shifting = false: the transport-velocity block is active (the
+    effect recorded as 'shifting') but no Fickian shift is made (C_s = 0, no
+    gradient sum): one RHS of the column moving towards the left wall and the
+    floor, on a jittered lattice, gives v0 = u bit for bit for every particle
+    at least 0.5 dx from both, and the approaching normal part scaled by
+    delta / delta_s for those nearer (physics/walls.py wall_standoff)."""
+    from sphimpact.engine.assembly import Engine
+    from sphimpact.engine.state import StateLayout
+    dx = 0.015
+    scene = load_scene("dam_break_2d", [f"numerics.dx={dx}"])
+    setup = scene.case.build(scene)
+    lay = StateLayout(2)
+    rng = np.random.default_rng(5)
+    setup.y[lay.x] += 0.3 * dx * rng.uniform(-1.0, 1.0, setup.y[lay.x].shape)
+    setup.y[lay.x] = np.maximum(setup.y[lay.x], 0.02 * dx)
+    vel = np.array([[-0.3], [-0.2]])
+    setup.y[lay.momentum] = setup.y[lay.mass] * vel
+    eng = Engine(scene, setup)
+    assert "shifting" in eng.effects and eng.shift == 0.0
+    eng.rhs(setup.y.copy())
+    x = setup.y[lay.x]
+    v0 = eng.transport_velocity[:, :eng.n]
+    u = eng.u[:, :eng.n]
+    far = (x[0] >= 0.5 * dx) & (x[1] >= 0.5 * dx)
+    assert far.sum() > 0.9 * eng.n
+    assert np.array_equal(v0[:, far], u[:, far])
+    near_left = (x[0] < 0.5 * dx) & (x[1] >= 0.5 * dx)
+    assert near_left.any()
+    assert np.allclose(v0[0, near_left], u[0, near_left] * x[0, near_left] / (0.5 * dx),
+                       rtol=1e-12, atol=0.0)
+    assert np.array_equal(v0[1, near_left], u[1, near_left])

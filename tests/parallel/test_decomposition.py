@@ -320,6 +320,22 @@ def test_wall_panel_run_on_ranks_equals_serial(mpiexec, clean_env, tmp_path):
             assert _rel(ds[name], ref.snapshots[name]) < 1e-10, name
 
 
+def test_dam_break_wall_treatment_on_two_ranks_equals_serial(mpiexec, clean_env, tmp_path):
+    """The dam break's wall treatment (MUSCL wall pairs with the approach rule
+    of the phase table's WAPP column, the standoff without a Fickian shift) is
+    per particle and per pair: the decomposed run equals the serial one
+    through the surge along the floor."""
+    sets = ["numerics.dx=0.03", "numerics.t_end=0.3", "output.snapshot_every=0.1"]
+    ref = simulate(load_scene("dam_break_2d", sets))
+    args = ["dam_break_2d"] + [a for s in sets for a in ("--set", s)]
+    with _run_on_ranks(mpiexec, clean_env, 2, args, tmp_path) as ds:
+        assert "wall_muscl" in ds.attrs["effects"] and "shifting" in ds.attrs["effects"]
+        assert int(ds.attrs["n_steps"]) == ref.n_steps
+        assert _rel(ds["probe_pressure"], ref.probe_pressure) < 1e-10
+        for name in ("x", "u", "p"):
+            assert _rel(ds[name], ref.snapshots[name]) < 1e-10, name
+
+
 def test_wave_impact_on_two_ranks_equals_serial(mpiexec, clean_env, tmp_path):
     """The pocket check gathers the particles from every rank and each rank
     relabels its rows by particle id: the same closure, pocket and run."""

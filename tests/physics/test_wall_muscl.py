@@ -162,3 +162,73 @@ def test_scene_key_records_the_effect():
     assert "wall_muscl" not in off.implied_effects()
     open_tube = load_scene("shock_tube_1d", ["numerics.wall_muscl=true", "geometry.walls=false"])
     assert "wall_muscl" not in open_tube.implied_effects()
+
+
+def _one_particle_at_the_plane(un):
+    """A liquid lattice whose nearest column is 2.8 dx from a plane at x = 0
+    (inward normal +x) and one particle i at 0.3 dx from it, moving along the
+    normal at un (< 0: towards the plane), in a smooth velocity field. Within
+    one support (2h = 3 dx) i meets the lattice's first column, whose ghosts
+    (5.6 dx and more from i) it does not meet: its only wall pair is its own
+    mirror, and no other particle has a wall pair. Returns (y, phase, walls)."""
+    rng = np.random.default_rng(11)
+    dx = 0.1
+    gx = (2.8 + np.arange(6)) * dx
+    gy = np.arange(10) * dx
+    x = np.array([a.ravel() for a in np.meshgrid(gx, gy, indexing="ij")])
+    x += 0.05 * dx * rng.uniform(-1, 1, x.shape)
+    x = np.hstack([x, [[0.3 * dx], [4.5 * dx]]])
+    xs, ys = x
+    u = np.array([0.4 * np.sin(3.0 * ys) + 0.2 * xs, 0.3 * np.cos(2.0 * xs)])
+    u[:, -1] = (un, 0.1)
+    pr = LIQ["p_ref"] + 2.0e4 * np.cos(2.0 * ys) + 1.0e4 * xs
+    rho = np.array([eos_density(v, LIQ["rho0"], LIQ["c0"], LIQ["gamma"], LIQ["p_ref"])
+                    for v in pr])
+    omega = np.full(x.shape[1], dx * dx)
+    return pack(x, omega, rho * omega, u), np.zeros(x.shape[1], np.int64), \
+        _walls([(1.0, 0.0)], [(0.0, 0.0)])
+
+
+@pytest.mark.parametrize("un", [-0.5, 0.5], ids=["approaching", "receding"])
+def test_approach_rule_keeps_the_first_order_state_towards_the_own_mirror(un):
+    """numerics.wall_approach_upwind (the phase table's WAPP column): with MUSCL
+    wall pairs, a particle approaching its own mirror takes that pair's
+    first-order acoustic state, p* = p + rho c |u_n| (the wall's impermeability,
+    docs/METHOD.md §3.2), and any other wall pair keeps its MUSCL state. The
+    particle's only wall pair here is its own mirror: approaching, its rates
+    equal those of first-order wall pairs bit for bit (and push it off the wall
+    harder than the MUSCL state does); receding, those of MUSCL wall pairs bit
+    for bit. Every other particle's rates are the same in all three."""
+    y, phase, plane = _one_particle_at_the_plane(un)
+    d = 2
+    sw = dict(gravity=0, walls=1, interface=0, muscl=1, renormalization=0,
+              same_variant=same_phase_variant(True, 1, ACOUSTIC, False), riemann=ACOUSTIC)
+    rates = {}
+    for name, table, wm in (("first_order", TABLE, 0), ("muscl", TABLE, 1),
+                            ("approach", phase_table([LIQ], wall_approach=True), 1)):
+        rates[name] = evaluate_rhs(y, phase, table, plane, np.zeros(d), ETA_H,
+                                   Switches(**sw, wall_muscl=wm))[0]
+    i = y.shape[1] - 1
+    rest = slice(0, i)
+    assert np.array_equal(rates["approach"][:, rest], rates["muscl"][:, rest])
+    assert np.array_equal(rates["approach"][:, rest], rates["first_order"][:, rest])
+    same = "first_order" if un < 0 else "muscl"
+    other = "muscl" if un < 0 else "first_order"
+    assert np.array_equal(rates["approach"][:, i], rates[same][:, i])
+    qx = d + 2
+    assert rates["approach"][qx, i] != rates[other][qx, i]     # the rule acts on i alone
+    if un < 0:
+        # the upwind term rho c |u_n| = 1.5e5 Pa here: a larger push off the plane (+x)
+        assert rates["approach"][qx, i] > rates["muscl"][qx, i]
+
+
+def test_approach_rule_needs_wall_muscl_and_fills_the_table():
+    from sphimpact.errors import InputError
+    from sphimpact.physics.phase_table import WAPP
+    with pytest.raises(InputError, match="numerics.wall_approach_upwind"):
+        load_scene("dam_break_2d", ["numerics.wall_muscl=false"])
+    sc = load_scene("dam_break_2d")
+    setup = sc.case.build(sc)
+    assert np.all(setup.eos[:, WAPP] == 1.0)
+    off = load_scene("gas_pocket_2d", ["numerics.wall_muscl=true"])
+    assert np.all(off.case.build(off).eos[:, WAPP] == 0.0)

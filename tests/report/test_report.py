@@ -494,7 +494,9 @@ def test_dam_break_and_spring_wall_sections(tmp_path_factory):
     for name in ("dam_break.png", "dam_break_fields.png", "dam_break_summary.csv"):
         assert f"report/{name}" in files or any(f.endswith(name) for f in files), name
     summ = pd.read_csv(next(out.rglob("dam_break_summary.csv"))).set_index("case")
-    assert summ.loc["mm", "front_points"] >= 6 and summ.loc["mm", "front_error_max"] < 0.06
+    # within the bracket of tests/cases/test_free_surface.py (ahead of the experiments by
+    # < 12 %: the converged model's front, docs/METHOD.md §8.7)
+    assert summ.loc["mm", "front_points"] >= 6 and summ.loc["mm", "front_error_max"] < 0.12
     assert summ.loc["col", "wall_rise"] == pytest.approx(summ.loc["col", "buchner_wall_rise"],
                                                          rel=0.05)
     sw, out = sweep_and_report(SPRING, tmp_path_factory)
