@@ -114,9 +114,10 @@ def test_dam_break_bad_inputs(override, field):
 def test_dam_break_reaches_the_far_wall_when_buchner_measured_it():
     """The default column (H = 0.3 m, 2H wide, tank 5.366 H) at H/dx = 20 to
     t sqrt(g/H) = 3.6: the far-wall pressure rises past 0.3 rho g H within 5 %
-    of the time Buchner (2002) measured (T = 2.59; measured +3.0 % here, +2.0 %
-    at H/dx = 40), the front arrives just before, and mass is conserved to
-    round-off through the impact."""
+    of the time Buchner (2002) measured (T = 2.59; measured -1.9 % here, -4.0 %
+    at H/dx = 40 with the scene's wall treatment; +3.0 and +2.0 % with
+    first-order wall pairs), the front arrives just before, and mass is
+    conserved to round-off through the impact."""
     scene = load_scene("dam_break_2d", ["numerics.dx=0.015", "numerics.t_end=0.63",
                                         "output.snapshot_every=0.01"])
     res = simulate(scene)
