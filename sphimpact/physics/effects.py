@@ -362,7 +362,8 @@ EFFECTS: tuple[Effect, ...] = (
                           doc="transport velocity v0 = u + du"),
                 WorkArray("sgrad", lambda d, n, nt: (d, n), doc="concentration gradient"),
                 WorkArray("sflag", lambda d, n, nt: (n,), dtype="int8",
-                          doc="1: the particle has a neighbour of the other phase")),
+                          doc="not shifted: 1 a neighbour of the other phase; 2 at a free "
+                              "surface, 3 a neighbour of one (numerics.shifting_surface)")),
         halo_supports=2,     # v0_j and j's interface flag: j's neighbours
         check=_check_standoff,
     ),

@@ -257,7 +257,10 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool, force: bool = Fals
     flow across the plane, so that a wall or symmetry plane is no more
     dissipative than the interior (docs/METHOD.md §3.2). The fluid gradients
     ``grad``, the ghosts' sources ``gsrc`` and the wall table ``wtab`` are
-    read only then; other-phase ghosts keep first-order states."""
+    read only then; other-phase ghosts keep first-order states. Where the
+    phase table's WAPP column is set (numerics.wall_approach_upwind) the pair
+    of a particle with its own mirror keeps the first-order state while the
+    particle approaches it (the wall's impermeability)."""
 
     def loop(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee,
              omegar, rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,

@@ -54,7 +54,7 @@ def kernel_sums(k_s, k_w, k_m, pi, pj, rr, ff, h, omega, gh, gomega, out, divr, 
     incomplete sum is expected, away from them it is a hole).
     The wall ghosts enter C_i and div r_i (at a wall the mirror completes the
     support: div r ~ d there, and only a free surface or a hole leaves it low,
-    the test of the surface-respecting shift below).
+    the test of the surface-respecting shift, shifting_finish).
     Pairs: fluid [0, k_s) and [k_w, k_m), ghost [k_s, k_w) (pj = ghost)."""
     kernel_sums_start(h, omega, out, divr, near, dtag)
     kernel_sums_pairs(0, k_s, pi, pj, rr, ff, h, omega, out, divr, dtag)
