@@ -11,6 +11,7 @@ from scipy.integrate import solve_ivp
 from sphimpact.engine.state import StateLayout
 from sphimpact.physics.eos import C0, GAMMA, PREF, RHO0, eos_density, phase_table
 from sphimpact.config.specs import rest_pressures
+from sphimpact.physics.effects import key_value
 
 __all__ = ["Probe", "Setup", "resolved_phases", "builder_inputs", "pack_state", "densities",
            "lattice", "graded_lattice", "scene_lattice", "relax_jumps", "hydrostatic_pressure", "phase_table"]
@@ -75,7 +76,7 @@ def builder_inputs(scene):
     """What every builder starts from: (the [geometry] table, dx, gravity, the
     resolved phases, their EOS table)."""
     phases = resolved_phases(scene)
-    approach = bool(scene.data["numerics"].get("wall_approach_upwind", False))
+    approach = bool(key_value(scene, "numerics.wall_approach_upwind"))
     return (scene.data["geometry"], scene.data["numerics"]["dx"], scene.data["scene"]["gravity"],
             phases, phase_table(phases, wall_approach=approach))
 

@@ -213,7 +213,7 @@ def _check_wall_panel(case, data: dict) -> None:
                                 "wall ([wall], [wall_motion]): remove one")
 
 
-def _check_standoff(case, data: dict) -> None:
+def _check_shifting_surface(case, data: dict) -> None:
     """The surface rule restricts the Fickian shift: it needs numerics.shifting
     (the wall standoff does not: it corrects v0 = u as well as a shifted v0)."""
     num = data.get("numerics", {})
@@ -365,7 +365,7 @@ EFFECTS: tuple[Effect, ...] = (
                           doc="not shifted: 1 a neighbour of the other phase; 2 at a free "
                               "surface, 3 a neighbour of one (numerics.shifting_surface)")),
         halo_supports=2,     # v0_j and j's interface flag: j's neighbours
-        check=_check_standoff,
+        check=_check_shifting_surface,
     ),
     Effect(
         "wall_motion",
