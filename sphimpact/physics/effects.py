@@ -241,10 +241,9 @@ def _check_wall_muscl(case, data: dict) -> None:
     if not muscl_on(data):
         raise err("numerics.wall_muscl", "reconstructs with MUSCL's gradients: set "
                                          "numerics.muscl = true, or wall_muscl = false")
-    if data.get("wall") or data.get("panel"):
-        raise err("numerics.wall_muscl", "is not available with a spring-mounted wall or a wall "
-                                         "panel (their wall loops are first order): set "
-                                         "wall_muscl = false")
+    if data.get("wall"):
+        raise err("numerics.wall_muscl", "is not available with a spring-mounted wall (its wall "
+                                         "loop is first order): set wall_muscl = false")
 
 
 def _phase_gives(key: str):

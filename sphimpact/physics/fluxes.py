@@ -402,6 +402,10 @@ wall_ac_mm = contact_loop(ACOUSTIC, False, True, False, False, MINMOD)   # [wall
 wall_ac_vl = contact_loop(ACOUSTIC, False, True, False, False, VANLEER)
 wall_ac_g_mm = contact_loop(ACOUSTIC, True, True, False, False, MINMOD)
 wall_ac_g_vl = contact_loop(ACOUSTIC, True, True, False, False, VANLEER)
+wall_ac_fg_mm = contact_loop(ACOUSTIC, False, True, False, True, MINMOD)   # [wall_muscl] panel
+wall_ac_fg_vl = contact_loop(ACOUSTIC, False, True, False, True, VANLEER)
+wall_ac_g_fg_mm = contact_loop(ACOUSTIC, True, True, False, True, MINMOD)
+wall_ac_g_fg_vl = contact_loop(ACOUSTIC, True, True, False, True, VANLEER)
 
 
 @njit(cache=True)
@@ -441,28 +445,55 @@ def wall_muscl(variant, k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0
                omegar, rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
                fsum, grad, gsrc, wtab, dtag):
     """[wall_muscl] The wall loop with MUSCL states of a variant
-    (wall_muscl_variant): one branch per call, none per pair."""
+    (wall_muscl_variant): one branch per call, none per pair. Variants 4-7
+    also sum the reaction per ghost into fsum (d, n_ghost): the loads of an
+    elastic wall panel (physics/wall_panel.py)."""
     if variant == 0:
-        wall_ac_mm(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, omegar,
-                   rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
-                   fsum, grad, gsrc, wtab, dtag)
+        wall_ac_mm(
+            k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, omegar,
+            rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
+            fsum, grad, gsrc, wtab, dtag)
     elif variant == 1:
-        wall_ac_vl(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, omegar,
-                   rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
-                   fsum, grad, gsrc, wtab, dtag)
+        wall_ac_vl(
+            k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, omegar,
+            rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
+            fsum, grad, gsrc, wtab, dtag)
     elif variant == 2:
-        wall_ac_g_mm(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, omegar,
-                     rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
-                     fsum, grad, gsrc, wtab, dtag)
+        wall_ac_g_mm(
+            k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, omegar,
+            rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
+            fsum, grad, gsrc, wtab, dtag)
+    elif variant == 3:
+        wall_ac_g_vl(
+            k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, omegar,
+            rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
+            fsum, grad, gsrc, wtab, dtag)
+    elif variant == 4:
+        wall_ac_fg_mm(
+            k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, omegar,
+            rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
+            fsum, grad, gsrc, wtab, dtag)
+    elif variant == 5:
+        wall_ac_fg_vl(
+            k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, omegar,
+            rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
+            fsum, grad, gsrc, wtab, dtag)
+    elif variant == 6:
+        wall_ac_g_fg_mm(
+            k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, omegar,
+            rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
+            fsum, grad, gsrc, wtab, dtag)
     else:
-        wall_ac_g_vl(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, omegar,
-                     rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
-                     fsum, grad, gsrc, wtab, dtag)
+        wall_ac_g_fg_vl(
+            k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, omegar,
+            rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
+            fsum, grad, gsrc, wtab, dtag)
 
 
-def wall_muscl_variant(gravity: bool, vanleer: bool) -> int:
-    """Index of the MUSCL wall loop: 2 * gravity + (van Leer, else minmod)."""
-    return 2 * int(gravity) + int(vanleer)
+def wall_muscl_variant(gravity: bool, vanleer: bool, per_ghost: bool = False) -> int:
+    """Index of the MUSCL wall loop: 4 * per_ghost (an elastic wall panel's
+    loads) + 2 * gravity + (van Leer, else minmod)."""
+    return 4 * int(per_ghost) + 2 * int(gravity) + int(vanleer)
 
 
 def same_phase_variant(muscl: bool, limiter: int, riemann: int, gravity: bool) -> int:

@@ -2,10 +2,11 @@
 the breaking-wave impact on a rigid wall against the same impact on a wall
 with an elastic panel (physics/wall_panel.py), everything at full scale
 (model-scale runs Froude-scaled back as in report/wave_impact.py; the panel's
-deflection x lambda). Per resolution and scale: pocket pressure and panel
+deflection x lambda). Per resolution, scale and wall treatment (first-order
+or MUSCL wall pairs, numerics.wall_muscl): pocket pressure and panel
 deflection against time; a table of the first pocket peak, the pocket
 impulse, the wall impulse and the panel's largest deflection, each elastic
-run against the rigid run of the same dx and scale."""
+run against the rigid run of the same dx, scale and wall treatment."""
 from __future__ import annotations
 
 import math
@@ -22,6 +23,11 @@ def _panel(run) -> dict:
     """E, thickness of the run's panel (empty: a rigid wall)."""
     pn = run.scene.data.get("panel") or {}
     return {"E": pn.get("youngs_modulus", math.nan), "t": pn.get("thickness", math.nan)}
+
+
+def _walls(run) -> str:
+    """The run's wall treatment: MUSCL or first-order wall pairs (METHOD §3.2)."""
+    return "MUSCL" if run.scene.data.get("numerics", {}).get("wall_muscl", False) else "first order"
 
 
 def _deflection(sweep: Sweep, run):
@@ -42,15 +48,16 @@ def section_panel(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
     elastic = [r for r in runs if r.scene.data.get("panel")]
     if not elastic:
         return None
-    key = lambda r: (round(r.dx * r.ratio, 9), r.law)       # noqa: E731  (dx at full scale, law)
+    key = lambda r: (round(r.dx * r.ratio, 9), r.law, _walls(r))   # noqa: E731  (full-scale dx)
     rigid = {key(r): r for r in runs if not r.scene.data.get("panel")}
     groups = sorted({key(r) for r in elastic})
     fig = figs.figure(9.0, 3.2 * len(groups))
     axes = np.atleast_2d(fig.subplots(len(groups), 2, squeeze=False))
     rows = []
-    for (dxfs, law), (ax_p, ax_w) in zip(groups, axes):
-        members = ([rigid[(dxfs, law)]] if (dxfs, law) in rigid else []) + sorted(
-            [r for r in elastic if key(r) == (dxfs, law)], key=lambda r: -_panel(r)["E"])
+    for (dxfs, law, walls), (ax_p, ax_w) in zip(groups, axes):
+        g = (dxfs, law, walls)
+        members = ([rigid[g]] if g in rigid else []) + sorted(
+            [r for r in elastic if key(r) == g], key=lambda r: -_panel(r)["E"])
         base = None
         for k, r in enumerate(members):
             d = _series(sweep, r)
@@ -63,7 +70,7 @@ def section_panel(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
             if wd is not None:
                 ax_w.plot(wd[0], 1e3 * wd[1], color=f"C{k}", lw=1.3, label=label)
             s = d["summary"]
-            row = {"case": r.name, "law": r.law, "dx_fs_m": dxfs,
+            row = {"case": r.name, "law": r.law, "dx_fs_m": dxfs, "walls": walls,
                    "E_fs_Pa": pn["E"] * r.ratio if np.isfinite(pn["E"]) else math.nan,
                    "pocket_peak_fs_Pa": fs["pocket_peak_fs_Pa"],
                    "impulse_fs_Ns_m": fs["impulse_fs_Ns_m"],
@@ -81,7 +88,7 @@ def section_panel(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
                 row["pocket_impulse_vs_rigid"] = (row["pocket_impulse_fs_Pa_s"]
                                                   / base["pocket_impulse_fs_Pa_s"] - 1)
             rows.append(row)
-        ax_p.set_title(f"dx = {dxfs:g} m at full scale, {law}", fontsize=9)
+        ax_p.set_title(f"dx = {dxfs:g} m at full scale, {law}, {walls} wall pairs", fontsize=9)
         ax_p.set_ylabel("pocket p - p0 [kPa]")
         ax_w.set_ylabel("panel mid-span deflection [mm]")
         for ax in (ax_p, ax_w):
@@ -106,8 +113,10 @@ def section_panel(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
                f'run), the panel\'s deflection of largest '
                f'magnitude and its time, the impulse of the net load on the panel (fluid '
                f'minus back pressure), and each elastic run against the rigid run of the '
-               f'same resolution and scale.</p>')
+               f'same resolution, scale and wall treatment (first-order or MUSCL wall pairs, '
+               f'numerics.wall_muscl).</p>')
     out.append(_html_table(table, {"case": "case", "law": "law", "dx_fs_m": "dx [m]",
+                                   "walls": "wall pairs",
                                    "E_fs_Pa": "E [Pa]", "pocket_peak_fs_Pa": "pocket peak [Pa]",
                                    "peak_vs_rigid": "vs rigid",
                                    "pocket_impulse_fs_Pa_s": "pocket impulse [Pa s]",

@@ -105,10 +105,17 @@ FLOOR = ["numerics.dx=0.025", "numerics.t_end=1.0", "output.snapshot_every=0.5",
          "panel.modes=1"]
 
 
-@pytest.fixture(scope="module")
-def floor_panel():
-    scene = load_scene("tank_at_rest_2d", FLOOR)
+@pytest.fixture(scope="module", params=["first_order", "wall_muscl"])
+def floor_panel(request):
+    """The tank on a floor panel, with first-order wall pairs (the scene's
+    default) and with the wall treatment of the dam break (MUSCL states on
+    the wall pairs, the approach rule: docs/METHOD.md §3.2), whose panel
+    ghosts carry the panel's velocity in the reconstructed states too."""
+    extra = [] if request.param == "first_order" else [
+        "numerics.wall_muscl=true", "numerics.wall_approach_upwind=true"]
+    scene = load_scene("tank_at_rest_2d", FLOOR + extra)
     res = simulate(scene)
+    assert ("wall_muscl" in res.effects) == bool(extra)
     return res, {k: np.asarray(v[1]) for k, v in res.columns.items()}
 
 
@@ -140,8 +147,16 @@ def test_fluid_and_panel_energy_balance(floor_panel):
     consistent, not exactly conservative (the fluid's internal energy follows
     its own pressure, the panel the contact pressure p*): fluid + panel energy
     falls overall (Riemann dissipation), and the steps where it rises add up
-    to less than 1e-3 of the energy exchanged, sum |dW| (measured 1.8e-4 at
-    dx = 0.025 m, in 9 % of the steps). Mass to round-off."""
+    to less than 1e-3 of the energy exchanged, sum |dW| (measured 1.4e-4 at
+    dx = 0.025 m, in 9 % of the steps). With MUSCL wall pairs the ringing is
+    damped ten times less (fluid + panel lose 0.049 J over the second against
+    0.51 J) and the same inconsistency shows: p* and the first row's own
+    pressure differ by the hydrostatic step over half a spacing, rho g dx/2
+    against the load rho g d, dx/(2d) = 2.5 %, and the exchanged power changes
+    sign with the ringing, so fluid + panel energy oscillates by up to that
+    fraction of each step's |dW|, half of it rising: at most 1.25 % of
+    sum |dW|; asserted 1e-2 (measured 6.2e-3, in 65 % of the steps), the
+    total still falling over the run. Mass to round-off."""
     res, col = floor_panel
     assert np.max(np.abs(res.phase_mass / res.phase_mass[:, :1] - 1.0)) < 1e-12
     work, en = col["panel_work"], col["panel_energy"]
@@ -149,7 +164,8 @@ def test_fluid_and_panel_energy_balance(floor_panel):
     total = res.kinetic_energy + res.potential_energy + res.internal_energy + en
     rises = np.diff(total)
     assert total[-1] < total[0]
-    assert rises[rises > 0].sum() < 1e-3 * np.abs(np.diff(work)).sum()
+    bound = 1e-2 if "wall_muscl" in res.effects else 1e-3
+    assert rises[rises > 0].sum() < bound * np.abs(np.diff(work)).sum()
 
 
 @pytest.mark.parametrize("sets, field", [
