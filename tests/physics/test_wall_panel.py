@@ -227,3 +227,30 @@ def test_back_pressure_balances_a_uniform_fluid_pressure():
     P.record_panel(pn, col, 0)
     strain = 0.5 * pn.coef[P.MASS] * (pn.omega[0] * 1e-3) ** 2
     assert col[4] == pytest.approx(strain - p0 * pn.pint[0] * 1e-3, rel=1e-12)
+
+
+def test_panel_at_rest_with_muscl_wall_pairs_leaves_the_fluid_rates_bitwise():
+    """The panel's per-ghost MUSCL loop (fluxes.wall_muscl, variants 4-7) is
+    the rigid wall's MUSCL loop plus the per-ghost sum of the reactions: with
+    the panel at rest (a = a' = 0, its ghosts carrying 2 w' n = 0) one RHS of
+    a jittered, moving tank equals the rigid wall's bit for bit (every fluid
+    row), under both wall treatments."""
+    from sphimpact.engine.assembly import Engine
+    from sphimpact.engine.state import StateLayout
+    lay = StateLayout(2)
+    rng = np.random.default_rng(7)
+    for extra in ([], ["numerics.wall_muscl=true", "numerics.wall_approach_upwind=true"]):
+        rates = []
+        for sets in (FLOOR, FLOOR[:3]):         # with the panel, and the rigid floor
+            scene = load_scene("tank_at_rest_2d", sets + extra)
+            setup = scene.case.build(scene)
+            if not rates:
+                jit = 0.2 * 0.025 * rng.uniform(-1.0, 1.0, setup.y[lay.x].shape)
+                vel = rng.normal(0.0, 0.3, setup.y[lay.x].shape)
+            setup.y[lay.x] = np.maximum(setup.y[lay.x] + jit, 0.05 * 0.025)
+            setup.y[lay.momentum] = setup.y[lay.mass] * vel
+            eng = Engine(scene, setup)
+            assert ("wall_panel" in eng.effects) == (sets is FLOOR)
+            assert ("wall_muscl" in eng.effects) == bool(extra)
+            rates.append(eng.rhs(setup.y.copy())[:, :eng.n])
+        assert np.array_equal(rates[0], rates[1])
