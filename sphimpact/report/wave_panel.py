@@ -26,8 +26,9 @@ def _panel(run) -> dict:
 
 
 def _walls(run) -> str:
-    """The run's wall treatment: MUSCL or first-order wall pairs (METHOD §3.2)."""
-    return "MUSCL" if run.scene.data.get("numerics", {}).get("wall_muscl", False) else "first order"
+    """The run's wall treatment, from the effects it recorded: MUSCL (the
+    wall_muscl effect) or first-order wall pairs (METHOD §3.2)."""
+    return "MUSCL" if "wall_muscl" in str(run.row.get("effects", "")).split(",") else "first order"
 
 
 def _deflection(sweep: Sweep, run):
