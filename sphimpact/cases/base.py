@@ -151,14 +151,11 @@ class Case:
 
     def cost(self, scene) -> float:
         """Particle-RHS estimate (sweeps run the most expensive first):
-        particles times t_end c_max / (cfl eta dx), dx the finest spacing,
-        times the integrator's right-hand sides per step."""
-        from sphimpact.config.estimate import rhs_per_step
-        from sphimpact.config.refine import finest_spacing
-        num = scene.data["numerics"]
-        cmax = max(ph["c0"] for ph in scene.data["phases"].values())
-        steps = num["t_end"] * cmax / (num["cfl"] * num["eta"] * finest_spacing(scene.data))
-        return float(self.particle_count(scene.data)) * steps * rhs_per_step(scene.data)
+        particles times the steps of the estimate's rule (config/estimate.py
+        initial_step) times the integrator's right-hand sides per step."""
+        from sphimpact.config.estimate import initial_step, rhs_per_step
+        return (float(self.particle_count(scene.data)) * initial_step(scene)[1]
+                * rhs_per_step(scene.data))
 
     # ------------------------------------------------------------ helpers
     @staticmethod

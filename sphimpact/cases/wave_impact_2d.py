@@ -271,6 +271,14 @@ class WaveImpact2D(Case):
             # impulse over that pulse (the first impact, apart from the later run-up)
             pulse = pocket_pulse(t, pp, float(ds.attrs.get("p0", np.nan)), cyc)
             out.update(pulse)
+            if "pocket_area" in ds and pulse:
+                # the pocket at its most compressed in that pulse: how much gas the
+                # closing crest trapped, the measure that does not hinge on the
+                # closure's instant (which moves with a particle's escape)
+                area = np.asarray(ds["pocket_area"].values, dtype=float)
+                inpulse = (t <= pulse["pocket_pulse_end"]) & np.isfinite(area)
+                if inpulse.any():
+                    out["pocket_area_min"] = float(area[inpulse].min())
             if "wall_pressure" in ds and pulse:
                 out["wall_impulse_pulse"] = wall_impulse(t, z, wp, p0, cyc["pocket_closed_at"],
                                                          pulse["pocket_pulse_end"])

@@ -189,22 +189,29 @@ def _bytes_per_particle(d: int, effects, n_stages: int, eta: float, threads: int
     return b
 
 
+def initial_step(scene) -> tuple[float, float, bool]:
+    """The stepper's rule at the initial, finest spacing (docs/METHOD.md §2.7):
+    (dt, steps to t_end at dt, whether the gravity limit 0.25 sqrt(h/g) sets
+    dt rather than CFL h / c_max over the phases in use)."""
+    data = scene.data
+    num = data["numerics"]
+    c_max = max(data["phases"][p]["c0"] for p in scene.phases)
+    h = num["eta"] * finest_spacing(data)     # the step is set by the smallest h
+    dt, gravity_dt = num["cfl"] * h / c_max, False
+    g = data["scene"].get("gravity", 0.0)
+    if g > 0 and 0.25 * math.sqrt(h / g) < dt:
+        dt, gravity_dt = 0.25 * math.sqrt(h / g), True
+    return dt, (num["t_end"] / dt if dt > 0 else math.inf), gravity_dt
+
+
 def estimate(scene, threads: int = 1) -> Estimate:
     """The needs of a validated scene (see the module docstring)."""
     data = scene.data
     num = data["numerics"]
     d = scene.dim
     n = int(scene.case.particle_count(data))
-    in_use = [data["phases"][p] for p in scene.phases]
-    c_max = max(ph["c0"] for ph in in_use)
-    h = num["eta"] * finest_spacing(data)     # the step is set by the smallest h
-    gravity_dt = False
     with _no_overflow():
-        dt = num["cfl"] * h / c_max
-        g = data["scene"].get("gravity", 0.0)
-        if g > 0 and 0.25 * math.sqrt(h / g) < dt:
-            dt, gravity_dt = 0.25 * math.sqrt(h / g), True
-        steps = num["t_end"] / dt if dt > 0 else math.inf
+        dt, steps, gravity_dt = initial_step(scene)
         snaps = num["t_end"] / data["output"]["snapshot_every"] + 2
     effects = scene.implied_effects()
     n_stages = rhs_per_step(data)

@@ -172,10 +172,10 @@ def stepper(sw: Switches):
     STRUCT = int(sw.structure)
     PANEL = int(sw.wall_panel)
     WALL_MUSCL = int(sw.wall_muscl)
-    # its wall loop (fluxes.wall_muscl): gravity, the limiter of the same-phase loop, and
-    # with a wall panel the loop that sums the loads per ghost
+    # its wall loop (fluxes.wall_muscl, with a wall panel fluxes.panel_muscl): gravity
+    # and the limiter of the same-phase loop
     WMV = F.wall_muscl_variant(GRAVITY, int(sw.same_variant) >= F.same_phase_variant(
-        True, VANLEER, 0, False), PANEL)
+        True, VANLEER, 0, False))
     SAME = int(sw.same_variant)
     RIEMANN = int(sw.riemann)
 
@@ -504,10 +504,10 @@ def stepper(sw: Switches):
                     # [wall_panel] the wall loop also sums the fluid's force per ghost
                     fg = np.zeros((d, nl.g_src.shape[0]))
                     if WALL_MUSCL:
-                        F.wall_muscl(WMV, k_s, k_w, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
-                                     phase, nl.g_omega, nl.g_rho, nl.g_u, nl.g_p, nl.g_c,
-                                     nl.g_v0, nl.g_phase, eos, par.gvec, domega, dq,
-                                     nl.g_walls, -1, n_own, fg, ws.grad, nl.g_src, walls, dtag)
+                        F.panel_muscl(WMV, k_s, k_w, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
+                                      phase, nl.g_omega, nl.g_rho, nl.g_u, nl.g_p, nl.g_c,
+                                      nl.g_v0, nl.g_phase, eos, par.gvec, domega, dq,
+                                      nl.g_walls, -1, n_own, fg, ws.grad, nl.g_src, walls, dtag)
                     elif GRAVITY:
                         F.wall_ac_g_fg(k_s, k_w, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,
                                        phase, nl.g_omega, nl.g_rho, nl.g_u, nl.g_p, nl.g_c,
@@ -520,12 +520,12 @@ def stepper(sw: Switches):
                                      -1, n_own, fg, ws.grad, nl.g_src, walls, dtag)
                     panel_loads(par.panel, ysp, nl, x, walls, fg)
                 elif WALLS and WALL_MUSCL:
-                    # [wall_muscl] MUSCL states on the same-phase ghost pairs (fsum, of the
-                    # panel's shape (d, n_ghost), not read)
+                    # [wall_muscl] MUSCL states on the same-phase ghost pairs (frow -1: no
+                    # force summed)
                     F.wall_muscl(WMV, k_s, k_w, pi, pj, rr, ee, av, omega, rho, u, p, c, v0, phase,
                                  nl.g_omega, nl.g_rho, nl.g_u, nl.g_p, nl.g_c, nl.g_v0,
                                  nl.g_phase, eos, par.gvec, domega, dq, nl.g_walls, -1, n_own,
-                                 np.zeros((d, 0)), ws.grad, nl.g_src, walls, dtag)
+                                 par.spring.force, ws.grad, nl.g_src, walls, dtag)
                 elif WALLS:
                     if GRAVITY:
                         F.wall_ac_g(k_s, k_w, pi, pj, rr, ee, av, omega, rho, u, p, c, v0,

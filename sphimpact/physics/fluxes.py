@@ -444,10 +444,8 @@ def same_phase(variant, k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0
 def wall_muscl(variant, k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee,
                omegar, rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
                fsum, grad, gsrc, wtab, dtag):
-    """[wall_muscl] The wall loop with MUSCL states of a variant
-    (wall_muscl_variant): one branch per call, none per pair. Variants 4-7
-    also sum the reaction per ghost into fsum (d, n_ghost): the loads of an
-    elastic wall panel (physics/wall_panel.py)."""
+    """[wall_muscl] The rigid-wall loop with MUSCL states of a variant
+    (wall_muscl_variant): one branch per call, none per pair."""
     if variant == 0:
         wall_ac_mm(
             k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, omegar,
@@ -463,22 +461,32 @@ def wall_muscl(variant, k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0
             k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, omegar,
             rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
             fsum, grad, gsrc, wtab, dtag)
-    elif variant == 3:
+    else:
         wall_ac_g_vl(
             k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, omegar,
             rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
             fsum, grad, gsrc, wtab, dtag)
-    elif variant == 4:
+
+
+@njit(cache=True)
+def panel_muscl(variant, k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee,
+                omegar, rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
+                fsum, grad, gsrc, wtab, dtag):
+    """[wall_muscl] The elastic wall panel's loop with MUSCL states, a variant
+    as in wall_muscl: it also sums the reaction per ghost into fsum (d, n_ghost),
+    the panel's loads (physics/wall_panel.py). A dispatcher of its own, so that
+    a scene without a panel does not compile its four loops."""
+    if variant == 0:
         wall_ac_fg_mm(
             k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, omegar,
             rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
             fsum, grad, gsrc, wtab, dtag)
-    elif variant == 5:
+    elif variant == 1:
         wall_ac_fg_vl(
             k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, omegar,
             rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
             fsum, grad, gsrc, wtab, dtag)
-    elif variant == 6:
+    elif variant == 2:
         wall_ac_g_fg_mm(
             k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, omegar,
             rhor, ur, pr_, cr, v0r, phaser, eos, gvec, domega, dq, gwalls, frow, nown,
@@ -490,10 +498,10 @@ def wall_muscl(variant, k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0
             fsum, grad, gsrc, wtab, dtag)
 
 
-def wall_muscl_variant(gravity: bool, vanleer: bool, per_ghost: bool = False) -> int:
-    """Index of the MUSCL wall loop: 4 * per_ghost (an elastic wall panel's
-    loads) + 2 * gravity + (van Leer, else minmod)."""
-    return 4 * int(per_ghost) + 2 * int(gravity) + int(vanleer)
+def wall_muscl_variant(gravity: bool, vanleer: bool) -> int:
+    """Index of the MUSCL wall loop in wall_muscl and panel_muscl:
+    2 * gravity + (van Leer, else minmod)."""
+    return 2 * int(gravity) + int(vanleer)
 
 
 def same_phase_variant(muscl: bool, limiter: int, riemann: int, gravity: bool) -> int:

@@ -6,7 +6,9 @@ deflection x lambda). Per resolution, scale and wall treatment (first-order
 or MUSCL wall pairs, numerics.wall_muscl): pocket pressure and panel
 deflection against time; a table of the first pocket peak, the pocket
 impulse, the wall impulse and the panel's largest deflection, each elastic
-run against the rigid run of the same dx, scale and wall treatment."""
+run against the rigid run of the same dx, scale and wall treatment; and
+those differences against the resolution (panel_convergence), the issue's
+question whether they converge."""
 from __future__ import annotations
 
 import math
@@ -45,18 +47,24 @@ def _deflection(sweep: Sweep, run):
         ds.close()
 
 
+def key(run) -> tuple:
+    """What an elastic run and its rigid run share: the full-scale dx, the
+    scaling law, the wall treatment and every physics key but the panel's."""
+    return (round(run.dx * run.ratio, 9), run.law, _walls(run),
+            tuple(kv for kv in run.physics() if not kv[0].startswith("panel.")))
+
+
 def section_panel(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
     elastic = [r for r in runs if r.scene.data.get("panel")]
     if not elastic:
         return None
-    key = lambda r: (round(r.dx * r.ratio, 9), r.law, _walls(r))   # noqa: E731  (full-scale dx)
     rigid = {key(r): r for r in runs if not r.scene.data.get("panel")}
     groups = sorted({key(r) for r in elastic})
     fig = figs.figure(9.0, 3.2 * len(groups))
     axes = np.atleast_2d(fig.subplots(len(groups), 2, squeeze=False))
     rows = []
-    for (dxfs, law, walls), (ax_p, ax_w) in zip(groups, axes):
-        g = (dxfs, law, walls)
+    for g, (ax_p, ax_w) in zip(groups, axes):
+        dxfs, law, walls, _ = g
         members = ([rigid[g]] if g in rigid else []) + sorted(
             [r for r in elastic if key(r) == g], key=lambda r: -_panel(r)["E"])
         base = None
@@ -76,6 +84,8 @@ def section_panel(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
                    "pocket_peak_fs_Pa": fs["pocket_peak_fs_Pa"],
                    "impulse_fs_Ns_m": fs["impulse_fs_Ns_m"],
                    "pocket_impulse_fs_Pa_s": fs["pocket_impulse_fs_Pa_s"],
+                   # the trapped gas at its most compressed (x lambda^2: an area)
+                   "pocket_area_min_fs_m2": s.get("pocket_area_min", math.nan) * r.ratio ** 2,
                    "panel_w_max_fs_m": s.get("panel_w_max", math.nan) * r.ratio,
                    "panel_w_max_fs_s": s.get("panel_w_max_time", math.nan) * math.sqrt(r.ratio),
                    # (pressure x length x time)
@@ -88,6 +98,8 @@ def section_panel(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
                 row["impulse_vs_rigid"] = row["impulse_fs_Ns_m"] / base["impulse_fs_Ns_m"] - 1
                 row["pocket_impulse_vs_rigid"] = (row["pocket_impulse_fs_Pa_s"]
                                                   / base["pocket_impulse_fs_Pa_s"] - 1)
+                row["area_vs_rigid"] = (row["pocket_area_min_fs_m2"]
+                                        / base["pocket_area_min_fs_m2"] - 1)
             rows.append(row)
         ax_p.set_title(f"dx = {dxfs:g} m at full scale, {law}, {walls} wall pairs", fontsize=9)
         ax_p.set_ylabel("pocket p - p0 [kPa]")
@@ -111,7 +123,8 @@ def section_panel(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
                f'the first pocket peak (gauge), the pocket\'s pressure impulse (p &minus; p0 '
                f'over its first compression, from its closure until it falls back below p0), '
                f'the wall impulse (the gauges\' gauge pressure over the wall height and the '
-               f'run), the panel\'s deflection of largest '
+               f'run), the pocket\'s smallest area in that compression (the trapped gas), '
+               f'the panel\'s deflection of largest '
                f'magnitude and its time, the impulse of the net load on the panel (fluid '
                f'minus back pressure), and each elastic run against the rigid run of the '
                f'same resolution, scale and wall treatment (first-order or MUSCL wall pairs, '
@@ -124,8 +137,73 @@ def section_panel(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
                                    "pocket_impulse_vs_rigid": "vs rigid",
                                    "impulse_fs_Ns_m": "impulse [N s/m]",
                                    "impulse_vs_rigid": "vs rigid",
+                                   "pocket_area_min_fs_m2": "pocket area min [m2]",
+                                   "area_vs_rigid": "vs rigid",
                                    "panel_w_max_fs_m": "panel w max [m]",
                                    "panel_w_max_fs_s": "at [s]",
                                    "panel_impulse_fs_Ns_m": "panel load impulse [N s/m]",
                                    "wall_s": "wall [s]"}))
+    conv = panel_convergence(table)
+    if not conv.empty and conv.groupby(["walls", "E_fs_Pa"]).size().max() > 1:
+        out.append(_convergence_figure(conv, figs))
+        rel = figs.save_csv(conv, "wave_panel_convergence")
+        out.append(f'<p>Convergence (<a href="{_esc(rel)}">wave_panel_convergence.csv</a>): '
+                   f'each panel\'s difference from the rigid wall at each resolution (full '
+                   f'scale, scale 1), and its change from the next coarser resolution, in '
+                   f'percentage points ("step"): the difference is converged where the last '
+                   f'step is small against the difference itself.</p>')
+        out.append(_html_table(conv, {"walls": "wall pairs", "E_fs_Pa": "E [Pa]",
+                                      "dx_fs_m": "dx [m]",
+                                      **{c: c.replace("_vs_rigid", " vs rigid")
+                                         .replace("_step_pp", " step [pp]")
+                                         for c in conv.columns if c.endswith(("_vs_rigid",
+                                                                              "_step_pp"))}}))
     return "\n".join(out)
+
+
+#: the differences from the rigid wall that panel_convergence follows
+VS_RIGID = ("peak_vs_rigid", "pocket_impulse_vs_rigid", "impulse_vs_rigid", "area_vs_rigid")
+
+
+def panel_convergence(table: pd.DataFrame) -> pd.DataFrame:
+    """The elastic runs at scale 1 (law "none") with a rigid run to compare
+    with, per wall treatment and panel stiffness, from the coarsest to the
+    finest resolution: each difference from the rigid wall (VS_RIGID) and its
+    step from the next coarser resolution, in percentage points (NaN at the
+    coarsest)."""
+    cols = [c for c in VS_RIGID if c in table.columns]
+    if table.empty or "peak_vs_rigid" not in table.columns:
+        return pd.DataFrame()
+    el = table[(table["law"] == "none") & np.isfinite(table["E_fs_Pa"])
+               & np.isfinite(table["peak_vs_rigid"])]
+    parts = []
+    for _, g in el.groupby(["walls", "E_fs_Pa"], sort=True):
+        g = g.sort_values("dx_fs_m", ascending=False)[["walls", "E_fs_Pa", "dx_fs_m", *cols]]
+        g = g.reset_index(drop=True)
+        for c in cols:
+            g[c.replace("_vs_rigid", "_step_pp")] = 100.0 * g[c].diff()
+        parts.append(g)
+    return pd.concat(parts, ignore_index=True) if parts else pd.DataFrame()
+
+
+def _convergence_figure(conv: pd.DataFrame, figs: _Figures) -> str:
+    labels = {"peak_vs_rigid": "pocket peak", "pocket_impulse_vs_rigid": "pocket impulse",
+              "impulse_vs_rigid": "wall impulse", "area_vs_rigid": "pocket area (smallest)"}
+    cols = [c for c in VS_RIGID if c in conv.columns]
+    fig = figs.figure(3.0 * len(cols), 3.0)
+    axes = fig.subplots(1, len(cols), squeeze=False)[0]
+    for k, ((walls, E), g) in enumerate(conv.groupby(["walls", "E_fs_Pa"], sort=True)):
+        for c, ax in zip(cols, axes):
+            ax.plot(g["dx_fs_m"], 100.0 * g[c], "o-", color=f"C{k}", lw=1.2,
+                    label=f"E {E:.3g} Pa, {walls} wall pairs")
+    for c, ax in zip(cols, axes):
+        ax.set_xscale("log")
+        ax.invert_xaxis()                 # finer to the right
+        ax.axhline(0.0, color="k", lw=0.6)
+        ax.set_xlabel("dx at full scale [m]")
+        ax.set_ylabel(f"{labels[c]}: elastic vs rigid [%]")
+        ax.grid(True, alpha=0.3)
+    axes[0].legend(fontsize=6)
+    return figs.save_fig(fig, "wave_panel_convergence", "elastic vs rigid against resolution",
+                         "The elastic panels' differences from the rigid wall against the "
+                         "resolution (scale 1): converged where the curves flatten.")

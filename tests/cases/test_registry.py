@@ -44,3 +44,17 @@ def test_cost_estimate_counts_particles_and_right_hand_sides():
     # a step of SSPRK(4,3) costs four right-hand sides, as RK4's
     s43 = load_scene("falling_patch_2d", ["numerics.integrator=ssprk43"])
     assert s43.case.cost(s43) == pytest.approx(15000 * steps * 4)
+
+
+def test_cost_follows_the_estimates_step_rule_where_gravity_sets_the_step():
+    """Case.cost takes the estimate's steps (config/estimate.py initial_step):
+    with a sound speed so low that 0.25 sqrt(h/g) < CFL h / c, the gravity
+    limit sets the step (the dam break, 0.5 m/s: 0.0085 s against 0.0135 s)."""
+    from sphimpact.config.estimate import estimate
+    sc = load_scene("dam_break_2d", ["phases.liquid.c0=0.5"])
+    est = estimate(sc)
+    h = 1.5 * sc.get("numerics.dx")
+    assert est.gravity_dt and est.dt == pytest.approx(0.25 * (h / 9.81) ** 0.5, rel=1e-12)
+    assert sc.get("numerics.integrator") == "rk4"
+    assert sc.case.cost(sc) == pytest.approx(
+        est.particles * sc.get("numerics.t_end") / est.dt * 4, rel=1e-12)

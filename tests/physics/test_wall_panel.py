@@ -230,7 +230,7 @@ def test_back_pressure_balances_a_uniform_fluid_pressure():
 
 
 def test_panel_at_rest_with_muscl_wall_pairs_leaves_the_fluid_rates_bitwise():
-    """The panel's per-ghost MUSCL loop (fluxes.wall_muscl, variants 4-7) is
+    """The panel's per-ghost MUSCL loop (fluxes.panel_muscl) is
     the rigid wall's MUSCL loop plus the per-ghost sum of the reactions: with
     the panel at rest (a = a' = 0, its ghosts carrying 2 w' n = 0) one RHS of
     a jittered, moving tank equals the rigid wall's bit for bit (every fluid

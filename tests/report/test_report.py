@@ -419,13 +419,16 @@ WAVE = {
     "defaults": {"numerics.dx": 0.25, "geometry.face_gap": 2.5, "numerics.t_end": 0.3,
                  "output.snapshot_every": 0.05},
     "case": [{"name": "air", "set": {"phases.gas.rho0": 1.2}},
-             {"name": "heavy", "set": {"phases.gas.rho0": 4.0}}],
+             {"name": "heavy", "set": {"phases.gas.rho0": 4.0}},
+             # campaigns/wave_panel.toml's soft panel in the wall of "air" (~40 s more)
+             {"name": "soft", "set": {"phases.gas.rho0": 1.2, "panel.wall": "wall",
+                                      "panel.bottom": 1.5, "panel.top": 4.5,
+                                      "panel.thickness": 0.2, "panel.youngs_modulus": 1.0e9,
+                                      "panel.density": 500.0, "panel.modes": 4}}],
     "scaling": {"ratio": 40, "laws": ["cfs"], "cases": ["air"], "names": {"cfs": "CFS_{name}"}},
 }
 WAVE_SECTIONS = [title for title, _ in get_case("wave_impact_2d").report_sections
-                 if title not in ("Resolution",     # (one dx here)
-                                  # (no elastic wall panel here: reports/wave_panel has it)
-                                  "Rigid wall against an elastic wall panel (hydro-elasticity)")]
+                 if title != "Resolution"]     # (one dx here)
 
 
 @pytest.fixture(scope="module")
@@ -443,7 +446,7 @@ def test_wave_impact_sections_and_scaling(wave_report):
         assert (out / urlparse(ref).path).is_file(), f"index.html references missing {ref}"
     t = out / "wave"
     summ = pd.read_csv(t / "wave_summary.csv").set_index("case")
-    assert set(summ.index) == {"air", "heavy", "CFS_air"}
+    assert set(summ.index) == {"air", "heavy", "soft", "CFS_air"}
     assert np.isfinite(summ["closure_fs_s"]).all()
     assert (summ["pocket_peak_fs_Pa"] > 0).all() and (summ["impulse_fs_Ns_m"] > 0).all()
     # CFS is scale 1 in other units: the same traces and figures at full scale
@@ -455,10 +458,74 @@ def test_wave_impact_sections_and_scaling(wave_report):
     for k in ("closure_fs_s", "pocket_peak_fs_Pa", "impulse_fs_Ns_m"):
         assert summ.loc["CFS_air", k] == pytest.approx(summ.loc["air", k], rel=1e-6), k
     wall = pd.read_csv(t / "wave_wall_maxima.csv")
-    assert wall.groupby("case").size().to_dict() == {"air": 25, "heavy": 25, "CFS_air": 25}
+    assert wall.groupby("case").size().to_dict() == {"air": 25, "heavy": 25, "soft": 25,
+                                                     "CFS_air": 25}
     np.testing.assert_allclose(wall[wall.case == "CFS_air"]["p_max_fs_Pa"].values,
                                wall[wall.case == "air"]["p_max_fs_Pa"].values, rtol=1e-6)
     assert "wave/wave_fields_air.png" in files and "wave/wave_fields_heavy.png" in files
+
+
+def test_wave_panel_section_compares_with_the_rigid_run(wave_report):
+    """The hydro-elastic section: the panel run against the rigid run of its dx
+    (the ratios of the two runs' own summary figures), the trapped gas at its
+    most compressed below its area at closure, the panel pushed out of the fluid
+    by a positive net load; no convergence table from one resolution."""
+    from sphimpact.io.store import read_run
+    sw, out = wave_report
+    t = out / "wave"
+    panel = pd.read_csv(t / "wave_panel_summary.csv").set_index("case")
+    summ = pd.read_csv(t / "wave_summary.csv").set_index("case")
+    assert set(panel.index) == {"air", "soft"}      # (not "heavy": another gas)
+    # the CSVs keep 6 significant digits (rounding <= 5e-6 relative per figure): the
+    # ratio of two rounded figures minus 1 agrees with the section's to < 1e-5
+    for col, vs in (("pocket_peak_fs_Pa", "peak_vs_rigid"), ("impulse_fs_Ns_m", "impulse_vs_rigid"),
+                    ("pocket_impulse_fs_Pa_s", "pocket_impulse_vs_rigid")):
+        assert panel.loc["soft", vs] == pytest.approx(
+            summ.loc["soft", col] / summ.loc["air", col] - 1, abs=1e-5), vs
+        assert panel.loc["soft", col] == pytest.approx(summ.loc["soft", col], rel=1e-6)
+    index = pd.read_csv(sw / "index.csv").set_index("case")
+    for case in ("air", "soft"):
+        ds = read_run(sw / index.loc[case, "file"], load=False)
+        try:
+            area = np.asarray(ds["pocket_area"].values, dtype=float)
+        finally:
+            ds.close()
+        closed = area[np.isfinite(area)]
+        a_min = panel.loc[case, "pocket_area_min_fs_m2"]     # (scale 1: full scale)
+        assert 0.0 < a_min < closed[0], case
+        assert np.min(np.abs(closed / a_min - 1)) < 5e-6      # one of the recorded areas
+    assert panel.loc["soft", "area_vs_rigid"] == pytest.approx(
+        panel.loc["soft", "pocket_area_min_fs_m2"] / panel.loc["air", "pocket_area_min_fs_m2"] - 1,
+        abs=1e-5)
+    assert panel.loc["soft", "panel_w_max_fs_m"] < 0.0          # pushed out of the fluid
+    assert panel.loc["soft", "panel_impulse_fs_Ns_m"] > 0.0
+    assert not (t / "wave_panel_convergence.csv").exists()
+
+
+def test_panel_convergence_steps_from_the_coarsest():
+    """panel_convergence: per wall treatment and stiffness, the differences
+    from coarse to fine and their steps in percentage points; model-scale
+    rows and rigid rows left out."""
+    from sphimpact.report.wave_panel import panel_convergence
+    rows = []
+    for walls, E, dx, peak in (("MUSCL", 1e9, 0.1, -0.25), ("MUSCL", 1e9, 0.25, -0.10),
+                               ("MUSCL", 1e9, 0.08, -0.30), ("MUSCL", 1e10, 0.1, -0.01),
+                               ("MUSCL", 1e10, 0.08, -0.05), ("first order", 1e9, 0.1, -0.2)):
+        rows.append({"law": "none", "walls": walls, "E_fs_Pa": E, "dx_fs_m": dx,
+                     "peak_vs_rigid": peak, "impulse_vs_rigid": peak / 2})
+    rows.append({"law": "cfs", "walls": "MUSCL", "E_fs_Pa": 1e9, "dx_fs_m": 0.25,
+                 "peak_vs_rigid": 0.5, "impulse_vs_rigid": 0.5})
+    rows.append({"law": "none", "walls": "MUSCL", "E_fs_Pa": np.nan, "dx_fs_m": 0.1,
+                 "peak_vs_rigid": np.nan, "impulse_vs_rigid": np.nan})
+    conv = panel_convergence(pd.DataFrame(rows))
+    soft = conv[(conv.walls == "MUSCL") & (conv.E_fs_Pa == 1e9)]
+    assert soft["dx_fs_m"].tolist() == [0.25, 0.1, 0.08]
+    np.testing.assert_allclose(soft["peak_step_pp"].values[1:], [-15.0, -5.0], rtol=1e-12)
+    np.testing.assert_allclose(soft["impulse_step_pp"].values[1:], [-7.5, -2.5], rtol=1e-12)
+    assert np.isnan(soft["peak_step_pp"].values[0])
+    stiff = conv[(conv.walls == "MUSCL") & (conv.E_fs_Pa == 1e10)]
+    assert stiff["peak_step_pp"].values[1] == pytest.approx(-4.0, rel=1e-12)
+    assert len(conv) == 6 and "area_vs_rigid" not in conv.columns
 
 
 DAM = {
