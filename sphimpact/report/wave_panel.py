@@ -47,7 +47,7 @@ def _deflection(sweep: Sweep, run):
         ds.close()
 
 
-def key(run) -> tuple:
+def _pair_key(run) -> tuple:
     """What an elastic run and its rigid run share: the full-scale dx, the
     scaling law, the wall treatment and every physics key but the panel's."""
     return (round(run.dx * run.ratio, 9), run.law, _walls(run),
@@ -58,15 +58,18 @@ def section_panel(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
     elastic = [r for r in runs if r.scene.data.get("panel")]
     if not elastic:
         return None
-    rigid = {key(r): r for r in runs if not r.scene.data.get("panel")}
-    groups = sorted({key(r) for r in elastic})
+    rigid = {_pair_key(r): r for r in runs if not r.scene.data.get("panel")}
+    by_key: dict = {}                    # (each run's key once: it walks the scene)
+    for r in elastic:
+        by_key.setdefault(_pair_key(r), []).append(r)
+    groups = sorted(by_key)
     fig = figs.figure(9.0, 3.2 * len(groups))
     axes = np.atleast_2d(fig.subplots(len(groups), 2, squeeze=False))
     rows = []
     for g, (ax_p, ax_w) in zip(groups, axes):
         dxfs, law, walls, _ = g
         members = ([rigid[g]] if g in rigid else []) + sorted(
-            [r for r in elastic if key(r) == g], key=lambda r: -_panel(r)["E"])
+            by_key[g], key=lambda r: -_panel(r)["E"])
         base = None
         for k, r in enumerate(members):
             d = _series(sweep, r)
