@@ -34,8 +34,8 @@ from pathlib import Path
 from typing import Any, Iterable, Mapping
 
 from sphimpact.cases import CASE_DIR, get_case, kinds
-from sphimpact.config.specs import (LENGTH, Choice, Name, NameList, Num, PhaseRef, SameTypeAs,
-                                    Spec, err, fmt, got, positive, suggest)
+from sphimpact.config.specs import (LENGTH, Bool, Choice, Name, NameList, Num, PhaseRef,
+                                    SameTypeAs, Spec, err, fmt, got, positive, suggest)
 from sphimpact.config.checks import CHECK_KEYS
 from sphimpact.config.refine import check_refine, refine_keys
 from sphimpact.config.toml import to_toml
@@ -72,7 +72,7 @@ def integrators() -> dict:
 
 #: Keys of a ``[phases.<name>]`` table, in canonical order, and which are required.
 _PHASE_KEYS = ("eos", "rho0", "c0", "gamma", "p_ref", "p_cavitation", "dissipation_limiter",
-               "max_mass_ratio")
+               "max_mass_ratio", "wall_muscl")
 _PHASE_REQUIRED = ("rho0", "c0", "gamma")
 
 _PHASE_NAME_RE = re.compile(r"^[A-Za-z][A-Za-z0-9_]*$")
@@ -119,6 +119,9 @@ _PHASE_SPECS: dict[str, Spec] = {
     "max_mass_ratio": Num("", lambda v: v > 1,
                           "must be > 1: a same-phase pair whose masses differ by more than "
                           "this factor exchanges no mass (e.g. 16)"),
+    # the wall_muscl effect per phase (physics/fluxes.contact_loop, docs/METHOD.md §3.2):
+    # false keeps this phase's wall pairs first order under numerics.wall_muscl
+    "wall_muscl": Bool(),
 }
 
 #: Phase keys of a Tait liquid only, and why a gas has none.

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import time
 
+import numba
 import numpy as np
 
 from sphimpact import __version__
@@ -158,6 +159,11 @@ def _step(scene, setup, engine, y, buf, snaps, t_end, snap_every, dt0, progress,
             engine.final_void(y)
     extra = engine.finish()
     extra = {"n_pairs": int(engine.pairs), **extra}     # (all ranks: a reduction under MPI)
+    # what sets the summation order (engine/threads.py, docs/METHOD.md §7.4): a run
+    # repeats bit for bit for a given thread and rank count (a decomposed run's
+    # engine records its ranks), not across them
+    extra["threads"] = int(numba.get_num_threads())
+    extra.setdefault("mpi_ranks", 1)
     if monitor is not None:
         extra.update(monitor.attrs())
     if not engine.is_root:

@@ -231,13 +231,24 @@ def muscl_on(data: dict) -> bool:
 
 def _check_wall_muscl(case, data: dict) -> None:
     """MUSCL on the wall pairs needs MUSCL's gradients, and the plain wall loop;
-    the approach rule is one of its wall pairs."""
+    the approach rule and the per-phase choice (phases.<name>.wall_muscl) are
+    rules of its wall pairs, and at least one phase must take them."""
+    names = case.phases(data)
     if not data.get("numerics", {}).get("wall_muscl", False):
         if data.get("numerics", {}).get("wall_approach_upwind", False):
             raise err("numerics.wall_approach_upwind", "is a rule of the MUSCL wall pairs: set "
                                                        "numerics.wall_muscl = true, or "
                                                        "wall_approach_upwind = false")
+        for n in names:
+            if "wall_muscl" in data["phases"][n]:
+                raise err(f"phases.{n}.wall_muscl", "selects the phases of the MUSCL wall "
+                                                    "pairs: set numerics.wall_muscl = true, "
+                                                    "or remove it")
         return
+    if not any(data["phases"][n].get("wall_muscl", True) for n in names):
+        raise err(f"phases.{names[-1]}.wall_muscl", "is false for every phase, so no wall pair "
+                                                    "takes MUSCL states: set numerics.wall_muscl "
+                                                    "= false instead")
     if not muscl_on(data):
         raise err("numerics.wall_muscl", "reconstructs with MUSCL's gradients: set "
                                          "numerics.muscl = true, or wall_muscl = false")
@@ -518,7 +529,8 @@ EFFECTS: tuple[Effect, ...] = (
         "mirrored, so a wall or symmetry plane is no more dissipative than the interior "
         "(physics/fluxes.py contact_loop, physics/walls.py ghost_slopes); with "
         "numerics.wall_approach_upwind, a particle approaching its own mirror keeps the "
-        "first-order state there (the wall's impermeability)",
+        "first-order state there (the wall's impermeability); a phase with "
+        "phases.<name>.wall_muscl = false keeps first-order wall pairs",
         implied=lambda scene: (bool(key_value(scene, "numerics.wall_muscl"))
                                and scene.case.has_walls(scene.data)),
         keys=(Key("numerics.wall_muscl", Bool(), False),

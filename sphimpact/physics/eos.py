@@ -24,6 +24,10 @@ mass (physics/fluxes.py), inf for a phase without it (every pair exchanges).
 Wall approach (``numerics.wall_approach_upwind``, docs/METHOD.md §3.2): column
 WAPP is 1 when a particle that approaches its own mirror takes the first-order
 wall state with ``wall_muscl`` (physics/fluxes.py contact_loop), else 0.
+
+Wall pairs per phase (``phases.<name>.wall_muscl = false``, docs/METHOD.md §3.2):
+column WFO is 1 for a phase whose wall pairs keep first-order states although
+``wall_muscl`` gives the other phases MUSCL states there, else 0.
 """
 from __future__ import annotations
 
@@ -32,7 +36,8 @@ from numba import njit
 
 # Columns of the phase table (defined in physics/phase_table.py, numpy-free).
 from sphimpact.physics.phase_table import (C0, DLIM, GAMMA, KCOEF, MRAT,  # noqa: F401
-                                           N_EOS_COLUMNS, PBG, PMIN, PREF, RHO0, WAPP)
+                                           N_EOS_COLUMNS, PBG, PMIN, PREF, RHO0, WAPP,
+                                           WFO)
 
 
 @njit(cache=True)
@@ -190,11 +195,13 @@ def phase_table(phases: list[dict], wall_approach: bool = False) -> np.ndarray:
     p_cavitation, else -inf; optional dissipation_limiter, else 0; the
     background pressure PBG 0: set by a builder with refinement zones;
     optional max_mass_ratio, else inf); WAPP 1 for every phase with
-    ``wall_approach`` (numerics.wall_approach_upwind), else 0."""
+    ``wall_approach`` (numerics.wall_approach_upwind), else 0; WFO 1 for a
+    phase with wall_muscl = false (its wall pairs first order), else 0."""
     table = np.zeros((len(phases), N_EOS_COLUMNS))
     for k, ph in enumerate(phases):
         kcoef = ph["rho0"] * ph["c0"] ** 2 / ph["gamma"]
         table[k] = (ph["rho0"], ph["c0"], ph["gamma"], ph["p_ref"], kcoef,
                     ph.get("p_cavitation", -np.inf), ph.get("dissipation_limiter", 0.0), 0.0,
-                    ph.get("max_mass_ratio", np.inf), 1.0 if wall_approach else 0.0)
+                    ph.get("max_mass_ratio", np.inf), 1.0 if wall_approach else 0.0,
+                    0.0 if ph.get("wall_muscl", True) else 1.0)
     return table

@@ -42,7 +42,7 @@ from numba import njit
 
 from sphimpact.jit import variant
 
-from sphimpact.physics.eos import (RHO0, C0, GAMMA, PBG, PMIN, PREF, DLIM, MRAT, WAPP,
+from sphimpact.physics.eos import (RHO0, C0, GAMMA, PBG, PMIN, PREF, DLIM, MRAT, WAPP, WFO,
                                    density_sound_constants, eos_density_sound,
                                    eos_density_sound_near)
 from sphimpact.physics.muscl import MINMOD, VANLEER, limited_states
@@ -257,7 +257,9 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool, force: bool = Fals
     flow across the plane, so that a wall or symmetry plane is no more
     dissipative than the interior (docs/METHOD.md §3.2). The fluid gradients
     ``grad``, the ghosts' sources ``gsrc`` and the wall table ``wtab`` are
-    read only then; other-phase ghosts keep first-order states. Where the
+    read only then; other-phase ghosts keep first-order states, and so do
+    the wall pairs of a phase whose WFO column is set (phases.<name>.wall_muscl
+    = false: e.g. a gas whose particles recede from a wall). Where the
     phase table's WAPP column is set (numerics.wall_approach_upwind) the pair
     of a particle with its own mirror keeps the first-order state while the
     particle approaches it (the wall's impermeability)."""
@@ -281,7 +283,8 @@ def contact_loop(riemann: int, hydrostatic: bool, wall: bool, force: bool = Fals
             crr = cr[j]
             pl = pe[i]
             pr = pr_[j]
-            recon = limiter >= 0 and phaser[j] == phasee[i]
+            # [wall_muscl] same-phase ghosts, unless the phase keeps first-order wall pairs
+            recon = limiter >= 0 and phaser[j] == phasee[i] and eos[phasee[i], WFO] == 0.0
             if recon and eos[phasee[i], WAPP] > 0.0 and gsrc[j] == i:
                 # [wall_approach_upwind] the particle's own mirror, approached: the
                 # first-order state, p* = p + rho c u_n (the wall's impermeability)

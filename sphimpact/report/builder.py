@@ -141,8 +141,9 @@ class RunData:
         items.append(("effects", str(self.row.get("effects", ""))))
         return tuple(items)
 
-    #: Phase keys that are numerics, not physics (the mass_ratio_limit effect's).
-    NUMERICAL_PHASE_KEYS = ("max_mass_ratio",)
+    #: Phase keys that are numerics, not physics (the mass_ratio_limit effect's,
+    #: the wall_muscl effect's per-phase choice).
+    NUMERICAL_PHASE_KEYS = ("max_mass_ratio", "wall_muscl")
 
     def physics(self) -> tuple:
         """Everything of the scene but numerics, output and the name, with the

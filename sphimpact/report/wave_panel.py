@@ -29,8 +29,13 @@ def _panel(run) -> dict:
 
 def _walls(run) -> str:
     """The run's wall treatment, from the effects it recorded: MUSCL (the
-    wall_muscl effect) or first-order wall pairs (METHOD §3.2)."""
-    return "MUSCL" if "wall_muscl" in str(run.row.get("effects", "")).split(",") else "first order"
+    wall_muscl effect), followed by the phases that keep first-order wall pairs
+    (phases.<name>.wall_muscl = false), or first-order wall pairs (METHOD §3.2)."""
+    if "wall_muscl" not in str(run.row.get("effects", "")).split(","):
+        return "first order"
+    phases = run.scene.data.get("phases", {})
+    first = [n for n in run.scene.phases if not phases.get(n, {}).get("wall_muscl", True)]
+    return "MUSCL" + (f" ({', '.join(first)} first order)" if first else "")
 
 
 def _deflection(sweep: Sweep, run):

@@ -142,6 +142,9 @@ def test_two_thread_run_equals_one_thread_run():
     finally:
         numba.set_num_threads(before)
     assert one.extra_attrs["n_pairs"] > 50_000
+    # each run records what set its summation order (a repeat is bitwise only at the same)
+    assert (one.extra_attrs["threads"], two.extra_attrs["threads"]) == (1, 2)
+    assert one.extra_attrs["mpi_ranks"] == two.extra_attrs["mpi_ranks"] == 1
     p_max = np.abs(one.snapshots["p"][-1]).max()
     # summation order only, over a few steps: round-off of the fields' scale.
     # The gas at rest moves only by pressure differences of ~100 Pa on 1e5 Pa:

@@ -18,7 +18,7 @@ from sphimpact.physics.eos import eos_density, phase_table
 from sphimpact.physics.fluxes import ACOUSTIC, same_phase_variant
 from sphimpact.physics.walls import ghost_list, ghost_slopes, ghost_states, update_ghosts
 
-from pair_states import ETA_H, LIQ, pack
+from pair_states import ETA_H, GAS, LIQ, pack
 
 TABLE = phase_table([LIQ])
 
@@ -232,3 +232,68 @@ def test_approach_rule_needs_wall_muscl_and_fills_the_table():
     assert np.all(setup.eos[:, WAPP] == 1.0)
     off = load_scene("gas_pocket_2d", ["numerics.wall_muscl=true"])
     assert np.all(off.case.build(off).eos[:, WAPP] == 0.0)
+
+
+def test_a_phase_can_keep_first_order_wall_pairs():
+    """phases.<name>.wall_muscl = false (the phase table's WFO column): under
+    wall_muscl that phase's wall pairs keep first-order states while the other
+    phase's take MUSCL states. A liquid below and a gas above, both next to a
+    symmetry plane, one RHS evaluation: with the gas first order at the wall,
+    every gas particle's rates equal those of first-order wall pairs bit for
+    bit and every liquid particle's those of MUSCL wall pairs bit for bit (the
+    same-phase and interface pairs are the same in all three runs); both
+    phases' wall particles do change between first-order and MUSCL walls, so
+    each equality tests the switch."""
+    y, phase, right = _symmetric_flow(7)
+    d = 2
+    y = np.ascontiguousarray(y[:, right])
+    xs, ys = y[0], y[1]
+    gas = ys > 0.9
+    phase = gas.astype(np.int64)            # 0 liquid, 1 gas
+    pr = LIQ["p_ref"] + 1.0e3 * np.cos(2.0 * ys) + 5.0e2 * xs
+    rho = np.array([eos_density(v, LIQ["rho0"], LIQ["c0"], LIQ["gamma"], LIQ["p_ref"]) if not g
+                    else eos_density(v, GAS["rho0"], GAS["c0"], GAS["gamma"], GAS["p_ref"])
+                    for v, g in zip(pr, gas)])
+    omega = y[d]
+    y[d + 1] = rho * omega
+    y[d + 2:] = y[d + 1] * np.array([3.0 * np.sin(1.4 * xs), 2.0 * np.cos(1.4 * xs) + ys])
+    plane = _walls([(1.0, 0.0)], [(0.0, 0.0)])
+    sw = dict(gravity=0, walls=1, interface=1, muscl=1, renormalization=0,
+              same_variant=same_phase_variant(True, 1, ACOUSTIC, False), riemann=ACOUSTIC)
+    both = phase_table([LIQ, GAS])
+    liquid_only = phase_table([LIQ, dict(GAS, wall_muscl=False)])
+    from sphimpact.physics.phase_table import WFO
+    assert list(liquid_only[:, WFO]) == [0.0, 1.0] and not both[:, WFO].any()
+    fo = evaluate_rhs(y, phase, both, plane, np.zeros(d), ETA_H, Switches(**sw))[0]
+    mu = evaluate_rhs(y, phase, both, plane, np.zeros(d), ETA_H, Switches(**sw, wall_muscl=1))[0]
+    mixed = evaluate_rhs(y, phase, liquid_only, plane, np.zeros(d), ETA_H,
+                         Switches(**sw, wall_muscl=1))[0]
+    assert np.array_equal(mixed[:, gas], fo[:, gas])
+    assert np.array_equal(mixed[:, ~gas], mu[:, ~gas])
+    qx = d + 2
+    near = xs < 0.25
+    for sel in (gas & near, ~gas & near):
+        assert sel.any() and np.any(fo[qx, sel] != mu[qx, sel])
+
+
+def test_the_phase_key_needs_wall_muscl_and_one_phase_taking_it():
+    """The per-phase key is a rule of the MUSCL wall pairs (refused without
+    numerics.wall_muscl, and when no phase is left taking them); the wave
+    scene with its gas first order at the walls fills WFO for the gas and its
+    pocket marker phase (a copy of the gas row), not for the liquid, and still
+    records the effect."""
+    from sphimpact.errors import InputError
+    from sphimpact.physics.phase_table import WFO
+    with pytest.raises(InputError, match="phases.gas.wall_muscl"):
+        load_scene("gas_pocket_2d", ["phases.gas.wall_muscl=false"])
+    with pytest.raises(InputError, match="wall_muscl"):
+        load_scene("dam_break_2d", ["phases.liquid.wall_muscl=false"])   # its only phase
+    with pytest.raises(InputError, match="phases.gas.wall_muscl"):
+        load_scene("gas_pocket_2d", ["numerics.wall_muscl=true", "phases.gas.wall_muscl=1"])
+    sc = load_scene("wave_impact_2d", ["numerics.wall_muscl=true", "phases.gas.wall_muscl=false",
+                                       "geometry.face_gap=2.5", "numerics.dx=0.25"])
+    assert "wall_muscl" in sc.implied_effects()
+    setup = sc.case.build(sc)
+    names = list(sc.phases) + ["pocket"]
+    col = dict(zip(names, setup.eos[:, WFO]))
+    assert col == {"gas": 1.0, "liquid": 0.0, "pocket": 1.0}
