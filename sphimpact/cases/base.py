@@ -53,6 +53,10 @@ class Case:
     #: The kind builds its particles on one lattice and takes refinement zones
     #: ([refine], config/refine.py; cases/setup.graded_lattice).
     refinable: bool = False
+    #: Phases the kind's builder adds as markers of a declared phase (marker ->
+    #: parent: the same fluid, relabelled during the run); the report counts a
+    #: marker's mass with its parent's (report/health.py).
+    marker_phases: dict[str, str] = {}
     #: Report sections: (title, "module:function"), function(sweep, runs, figs)
     #: -> html or None (report/builder.py calls them for this kind's runs).
     report_sections: tuple[tuple[str, str], ...] = ()

@@ -34,6 +34,7 @@ class ElasticObstacle2D(Case):
     report_sections = (
         ("Elastic obstacle: tip displacement against the published results",
          "sphimpact.report.elastic_obstacle:section_elastic_obstacle"),
+        ("Conservation and energy", "sphimpact.report.health:section_health"),
     )
 
     def check(self, data):

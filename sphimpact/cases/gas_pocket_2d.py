@@ -48,6 +48,7 @@ class GasPocket2D(Case):
          "\u00a75.2)", "sphimpact.report.gas_pocket:section_pocket_shape"),
         ("Pressure and velocity fields", "sphimpact.report.gas_pocket:section_pocket_fields"),
         ("Void diagnostics", "sphimpact.report.gas_pocket:section_void"),
+        ("Conservation and energy", "sphimpact.report.health:section_health"),
     )
 
     # ------------------------------------------------------------ scene

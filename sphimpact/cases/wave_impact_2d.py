@@ -95,7 +95,9 @@ class WaveImpact2D(Case):
         ("Rigid wall against an elastic wall panel (hydro-elasticity)",
          "sphimpact.report.wave_panel:section_panel"),
         ("Void diagnostics", "sphimpact.report.gas_pocket:section_void"),
+        ("Conservation and energy", "sphimpact.report.health:section_health"),
     )
+    marker_phases = {"pocket": "gas"}     # the entrapped gas, relabelled at closure
 
     # ------------------------------------------------------------ scene
     def check(self, data):

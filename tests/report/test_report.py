@@ -463,6 +463,13 @@ def test_wave_impact_sections_and_scaling(wave_report):
     np.testing.assert_allclose(wall[wall.case == "CFS_air"]["p_max_fs_Pa"].values,
                                wall[wall.case == "air"]["p_max_fs_Pa"].values, rtol=1e-6)
     assert "wave/wave_fields_air.png" in files and "wave/wave_fields_heavy.png" in files
+    # conservation (report/health.py): mass to round-off, the gas counted with its pocket
+    # (relabelled at closure: the gas alone loses what the pocket gains); the fluid (+ the
+    # soft panel's work) energy falls from start to end (the Riemann fluxes dissipate)
+    health = pd.read_csv(t / "health.csv").set_index("case")
+    assert set(health.index) == {"air", "heavy", "soft", "CFS_air"}
+    assert (health["mass_error"] < 1e-12).all() and (health["phase_mass_error"] < 1e-12).all()
+    assert (health["energy_change"] < 0.0).all() and (health["energy_rises"] >= 0).all()
 
 
 def test_wave_panel_section_compares_with_the_rigid_run(wave_report):
@@ -526,6 +533,24 @@ def test_panel_convergence_steps_from_the_coarsest():
     stiff = conv[(conv.walls == "MUSCL") & (conv.E_fs_Pa == 1e10)]
     assert stiff["peak_step_pp"].values[1] == pytest.approx(-4.0, rel=1e-12)
     assert len(conv) == 6 and "area_vs_rigid" not in conv.columns
+
+
+def test_wall_treatment_label_names_the_first_order_phases():
+    """The wave-panel section pairs a panel with the rigid run of its wall
+    treatment: first order, MUSCL, or MUSCL with the phases that keep
+    first-order wall pairs (phases.<name>.wall_muscl = false) — three labels."""
+    from types import SimpleNamespace
+
+    from sphimpact.config.scene import load_scene
+    from sphimpact.report.wave_panel import _walls
+    base = ["geometry.face_gap=2.5", "numerics.dx=0.25"]
+    labels = []
+    for extra in ([], ["numerics.wall_muscl=true"],
+                  ["numerics.wall_muscl=true", "phases.gas.wall_muscl=false"]):
+        sc = load_scene("wave_impact_2d", base + extra)
+        run = SimpleNamespace(scene=sc, row={"effects": ",".join(sc.implied_effects())})
+        labels.append(_walls(run))
+    assert labels == ["first order", "MUSCL", "MUSCL (gas first order)"]
 
 
 DAM = {
