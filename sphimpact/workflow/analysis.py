@@ -120,7 +120,9 @@ def summary(ds) -> dict:
     row = {"status": attrs.get("status", "unknown"), "wall_time_s": float(attrs["wall_time_s"]),
            "compile_time_s": float(attrs["compile_time_s"]), "n_steps": int(attrs["n_steps"]),
            "n_particles": int(attrs["n_particles"]), "n_pairs": int(attrs.get("n_pairs", 0)),
-           "effects": attrs.get("effects", "")}
+           "effects": attrs.get("effects", ""),
+           # what set the summation order (0: a run stored before it was recorded)
+           "threads": int(attrs.get("threads", 0)), "mpi_ranks": int(attrs.get("mpi_ranks", 1))}
     steps = row["n_steps"] * row["n_particles"]
     row["particle_steps_per_s"] = steps / row["wall_time_s"] if row["wall_time_s"] > 0 else math.nan
     scene = scene_of(ds)

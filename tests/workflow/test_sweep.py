@@ -34,8 +34,10 @@ from sphimpact.workflow.sweep import run_path, sweep
 
 REPO = Path(__file__).resolve().parents[2]
 RUN_FILE = re.compile(r"^[0-9a-f]{16}\.nc$")
-# cost columns differ between two computations of the same runs
-COST_COLUMNS = ["wall_time_s", "compile_time_s", "particle_steps_per_s"]
+# cost columns differ between two computations of the same runs, and so does how they
+# ran (one thread per rank under mpiexec, numba's count in a serial sweep): these 1D
+# runs are below the pair count where threads are used, so their results do not
+COST_COLUMNS = ["wall_time_s", "compile_time_s", "particle_steps_per_s", "threads", "mpi_ranks"]
 SUBPROCESS_TIMEOUT = 600          # a subprocess may have to compile (~40 s) if the sources change
 
 TINY = """\
@@ -181,6 +183,7 @@ def test_serial_sweep_writes_runs_and_index(tiny, serial):
         assert is_complete(path)
         assert row.file == f"runs/{run.run_id}.nc" and row.run_id == run.run_id
         assert row.wall_time_s > 0 and row.compile_time_s >= 0
+        assert row.threads >= 1 and row.mpi_ranks == 1      # recorded: how the run ran
         assert math.isfinite(row.peak) and row.peak > 0
         assert 0 < row.t_peak <= run.scene.get("numerics.t_end") * (1 + 1e-12)
         with read_run(path) as ds:
@@ -358,8 +361,10 @@ def test_mpi_sweep_equals_serial(tiny, serial, mpiexec, tmp_path):
             assert np.array_equal(a["p"].values, b["p"].values), run.name
     assert {p.name for p in (out / "runs").iterdir()} == {f"{r.run_id}.nc" for r in camp.runs}, \
         "no claims or temporaries left"
+    b = pd.read_csv(out / "index.csv")
+    assert (b["threads"] == 1).all() and (b["mpi_ranks"] == 1).all()   # one thread per rank
     a = pd.read_csv(serial_out / "index.csv").drop(columns=COST_COLUMNS)
-    b = pd.read_csv(out / "index.csv").drop(columns=COST_COLUMNS)
+    b = b.drop(columns=COST_COLUMNS)
     pd.testing.assert_frame_equal(a, b)
 
 
