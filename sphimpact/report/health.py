@@ -69,9 +69,8 @@ def section_health(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
     for r in runs:
         ds = read_run(sweep.path / str(r.row["file"]), load=False)
         try:
-            markers = dict(getattr(r.scene.case, "marker_phases", {}) or {})
             rows.append({"case": r.name, "steps": int(ds.attrs.get("n_steps", 0)),
-                         **run_health(ds, markers)})
+                         **run_health(ds, r.scene.case.marker_phases)})
         finally:
             ds.close()
     if not rows:
