@@ -146,8 +146,8 @@ class FallingPatch2D(Case):
             return {}
         import numpy as np
 
-        from sphimpact.workflow.analysis import (gas_in_liquid, pulse_impulse, pulse_width,
-                                                 rise_time)
+        from sphimpact.workflow.analysis import (gas_in_liquid, phase_mass_errors, pulse_impulse,
+                                                 pulse_width, rise_time)
         lam = 1.0 / scene.get("scene.scale")
         g = scene.get("scene.gravity")
         t = ds["time"].values
@@ -179,8 +179,7 @@ class FallingPatch2D(Case):
             row["filling_min"] = float(np.nanmin(ds["filling_min"].values))
         if "filling_min_bulk" in ds:     # away from walls and the interface (METHOD §3.4)
             row["filling_min_bulk"] = float(np.nanmin(ds["filling_min_bulk"].values))
-        m = ds["phase_mass"].values
-        row["mass_error"] = float(np.max(np.abs(m / m[:, :1] - 1.0)))
+        row["mass_error"] = max(phase_mass_errors(ds["phase_mass"].values, names).values())
         return row
 
 

@@ -229,6 +229,12 @@ def muscl_on(data: dict) -> bool:
             and "muscl" not in data.get("effects", {}).get("disable", []))
 
 
+def first_order_wall_phases(data: dict, names) -> list[str]:
+    """The phases of ``names`` whose wall pairs stay first order under
+    numerics.wall_muscl (phases.<name>.wall_muscl = false; the phase table's WFO)."""
+    return [n for n in names if not data["phases"][n].get("wall_muscl", True)]
+
+
 def _check_wall_muscl(case, data: dict) -> None:
     """MUSCL on the wall pairs needs MUSCL's gradients, and the plain wall loop;
     the approach rule and the per-phase choice (phases.<name>.wall_muscl) are
@@ -245,7 +251,7 @@ def _check_wall_muscl(case, data: dict) -> None:
                                                     "pairs: set numerics.wall_muscl = true, "
                                                     "or remove it")
         return
-    if not any(data["phases"][n].get("wall_muscl", True) for n in names):
+    if len(first_order_wall_phases(data, names)) == len(names):
         raise err(f"phases.{names[-1]}.wall_muscl", "is false for every phase, so no wall pair "
                                                     "takes MUSCL states: set numerics.wall_muscl "
                                                     "= false instead")

@@ -472,6 +472,7 @@ def section_filling(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
     """Void cavities and conservation (docs/METHOD.md §3.3, §8.2; the paper's SPH-flow failure
     mode in the breaking-wave case): minimum filling ratio against full-scale
     time, phase-mass error, gas inside the liquid and trapped under it."""
+    from sphimpact.workflow.analysis import phase_mass_errors
     runs = _ordered_patch_runs(sweep, runs)
     fig = figs.figure(8.0, 4.0)
     ax = fig.add_subplot()
@@ -502,11 +503,10 @@ def section_filling(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
         rec["void_particles_max"] = float(np.nanmax(vp)) if vp is not None else math.nan
         rec["void_fraction_max"] = (float(np.nanmax(np.abs(vf))) if vf is not None
                                     else math.nan)
-        m = d["mass"]
-        err = np.max(np.abs(m / m[:, :1] - 1.0), axis=1)
-        for name, e in zip(d["phase_names"], err):
-            rec[f"mass_error_{name}"] = float(e)
-        rec["mass_error"] = float(np.max(err))
+        err = phase_mass_errors(d["mass"], d["phase_names"])
+        for name, e in err.items():
+            rec[f"mass_error_{name}"] = e
+        rec["mass_error"] = max(err.values())
         rec["gas_in_liquid_end"] = _row_float(r, "gas_in_liquid_end")
         rec["gas_under_liquid_end"] = _row_float(r, "gas_under_liquid_end")
         # interface height at the end, model scale -> full scale (x lambda)

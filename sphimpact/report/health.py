@@ -22,6 +22,7 @@ import pandas as pd
 
 from sphimpact.report.builder import Sweep
 from sphimpact.report.common import _esc, _Figures, _html_table
+from sphimpact.workflow.analysis import phase_mass_errors
 
 #: A step's rise of the energy counted as one when above this fraction of the
 #: initial energy: the round-off of a sum of ~10^4-10^5 particle energies is
@@ -35,17 +36,10 @@ def run_health(ds, markers: dict) -> dict:
     """The conservation figures of one stored run (an open dataset)."""
     names = [str(n) for n in ds["phase_name"].values]
     m = np.asarray(ds["phase_mass"].values, dtype=float)
-    groups: dict[str, np.ndarray] = {}
-    for k, n in enumerate(names):
-        g = markers.get(n, n) if markers.get(n, n) in names else n
-        groups[g] = groups.get(g, 0.0) + m[k]
-    rel = []
-    for g, mg in groups.items():
-        if mg[0] > 0.0:
-            rel.append(float(np.max(np.abs(mg / mg[0] - 1.0))))
+    rel = phase_mass_errors(m, names, markers)
     total = m.sum(axis=0)
     out = {"mass_error": float(np.max(np.abs(total / total[0] - 1.0))),
-           "phase_mass_error": max(rel) if rel else np.nan}
+           "phase_mass_error": max(rel.values()) if rel else np.nan}
     effects = str(ds.attrs.get("effects", "")).split(",")
     nan = {"energy_rises": np.nan, "energy_rise_max": np.nan, "energy_rises_sum": np.nan,
            "energy_change": np.nan}

@@ -16,6 +16,7 @@ import math
 import numpy as np
 import pandas as pd
 
+from sphimpact.physics.effects import first_order_wall_phases
 from sphimpact.report.builder import Sweep
 from sphimpact.report.common import _esc, _Figures, _html_table
 from sphimpact.report.wave_impact import _fs, _series
@@ -33,8 +34,7 @@ def _walls(run) -> str:
     (phases.<name>.wall_muscl = false), or first-order wall pairs (METHOD §3.2)."""
     if "wall_muscl" not in str(run.row.get("effects", "")).split(","):
         return "first order"
-    phases = run.scene.data.get("phases", {})
-    first = [n for n in run.scene.phases if not phases.get(n, {}).get("wall_muscl", True)]
+    first = first_order_wall_phases(run.scene.data, run.scene.phases)
     return "MUSCL" + (f" ({', '.join(first)} first order)" if first else "")
 
 

@@ -207,6 +207,21 @@ def dominant_frequency(time, pressure, t_from, t_to=None):
     return float(freq[int(np.argmax(spec))])
 
 
+def phase_mass_errors(mass, names, markers=None) -> dict:
+    """The largest relative change of each phase's mass over a run (``mass``
+    (n_phase, n_time), phases ``names``): to round-off in SPH-ALE, whose mass
+    fluxes are antisymmetric. A marker phase (Case.marker_phases, marker ->
+    parent) is counted with its parent, since mass moves between them by
+    relabelling; a phase whose mass starts at 0 is left out."""
+    markers = markers or {}
+    groups: dict = {}
+    for k, n in enumerate(names):
+        parent = markers.get(n, n)
+        g = parent if parent in names else n
+        groups[g] = groups.get(g, 0.0) + mass[k]
+    return {g: float(np.max(np.abs(m / m[0] - 1.0))) for g, m in groups.items() if m[0] > 0.0}
+
+
 def gas_in_liquid(x, y, phase, h, gas_id, walls=()):
     """Gas particles inside the liquid bulk: every neighbour within 2 h is
     liquid and no wall is within 2 h (a gas particle under liquid at a wall is

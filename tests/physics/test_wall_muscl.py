@@ -11,6 +11,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from sphimpact.cases.setup import densities
 from sphimpact.config.scene import load_scene
 from sphimpact.engine.assembly import evaluate_rhs
 from sphimpact.engine.stepper import Switches
@@ -251,16 +252,12 @@ def test_a_phase_can_keep_first_order_wall_pairs():
     gas = ys > 0.9
     phase = gas.astype(np.int64)            # 0 liquid, 1 gas
     pr = LIQ["p_ref"] + 1.0e3 * np.cos(2.0 * ys) + 5.0e2 * xs
-    rho = np.array([eos_density(v, LIQ["rho0"], LIQ["c0"], LIQ["gamma"], LIQ["p_ref"]) if not g
-                    else eos_density(v, GAS["rho0"], GAS["c0"], GAS["gamma"], GAS["p_ref"])
-                    for v, g in zip(pr, gas)])
-    omega = y[d]
-    y[d + 1] = rho * omega
+    both = phase_table([LIQ, GAS])
+    y[d + 1] = densities(both, phase, pr) * y[d]      # mass = rho(p) omega, per phase's EOS
     y[d + 2:] = y[d + 1] * np.array([3.0 * np.sin(1.4 * xs), 2.0 * np.cos(1.4 * xs) + ys])
     plane = _walls([(1.0, 0.0)], [(0.0, 0.0)])
     sw = dict(gravity=0, walls=1, interface=1, muscl=1, renormalization=0,
               same_variant=same_phase_variant(True, 1, ACOUSTIC, False), riemann=ACOUSTIC)
-    both = phase_table([LIQ, GAS])
     liquid_only = phase_table([LIQ, dict(GAS, wall_muscl=False)])
     from sphimpact.physics.phase_table import WFO
     assert list(liquid_only[:, WFO]) == [0.0, 1.0] and not both[:, WFO].any()
