@@ -49,7 +49,32 @@ def limited_states(phi_i, phi_j, s_i, s_j, r, limiter):
     dphi = phi_j - phi_i
     if limiter == MINMOD:
         return phi_i + 0.5 * minmod(s_i * r, dphi), phi_j - 0.5 * minmod(s_j * r, dphi)
-    return phi_i + 0.5 * van_leer(s_i * r, dphi), phi_j - 0.5 * van_leer(s_j * r, dphi)
+    li, lj = van_leer_pair(s_i * r, s_j * r, dphi)
+    return phi_i + 0.5 * li, phi_j - 0.5 * lj
+
+
+#: Below this product of the two sides' denominators van_leer_pair divides
+#: twice (the shared division's product would lose range: ~1e-154 per side).
+_PAIR_TINY = 1e-290
+
+
+@njit(cache=True, inline="always")
+def van_leer_pair(a, b, dphi):
+    """(van_leer(a, dphi), van_leer(b, dphi)) from one division: with
+    q_a = a + dphi and q_b = b + dphi (1 where that side's limiter is 0),
+    2 a dphi / q_a = 2 a dphi q_b / (q_a q_b); equal to the two divisions to
+    round-off (a few ulps). Written with selects, no branch per side."""
+    ad = a * dphi
+    bd = b * dphi
+    na = 2.0 * ad if ad > 0.0 else 0.0
+    nb = 2.0 * bd if bd > 0.0 else 0.0
+    qa = a + dphi if ad > 0.0 else 1.0
+    qb = b + dphi if bd > 0.0 else 1.0
+    qq = qa * qb
+    if abs(qq) > _PAIR_TINY:
+        x = 1.0 / qq
+        return na * qb * x, nb * qa * x
+    return na / qa, nb / qb
 
 
 @njit(cache=True)

@@ -28,7 +28,7 @@ import pytest
 from sphimpact.engine.flat_pairs import (correction_matrices, pair_vectors_plain,
                                          pair_vectors_renormalised, primitive_gradients)
 from sphimpact.engine.neighbours import WALL, classify_pairs, find_pairs
-from sphimpact.physics.muscl import MINMOD, VANLEER, minmod, van_leer
+from sphimpact.physics.muscl import MINMOD, VANLEER, minmod, van_leer, van_leer_pair
 from sphimpact.physics.renormalisation import DET_MIN
 
 JITTER = 0.2
@@ -315,6 +315,28 @@ def test_limiter_properties(lim):
             assert abs(v) <= max(abs(a), abs(b)) * (1 + 1e-15)
         assert lim(a, a) == pytest.approx(a, rel=1e-15)         # consistent
         assert lim(-a, -b) == pytest.approx(-v, rel=1e-15)      # odd
+
+
+def test_van_leer_pair_is_two_van_leers():
+    """The shared-division pair (the MUSCL flux loop's) against two van_leer
+    calls: every sign combination, zeros, and magnitudes from 1e-160 (where the
+    product of the two denominators would underflow: the fallback divides twice)
+    to 1e30. 4 ulps: the shared form rounds three multiplications and one
+    division against one multiplication and one division per side."""
+    rng = np.random.default_rng(1)
+    vals = np.concatenate([rng.standard_normal(200) * 10.0 ** rng.integers(-6, 6, 200),
+                           [0.0, 1.0, -1.0, 1e-160, -1e-160, 1e30]])
+    n_fallback = 0
+    triples = [tuple(rng.choice(vals, 3)) for _ in range(4000)]
+    triples += [(1e-160, 3e-160, 2e-160), (-1e-160, -1e-160, -1e-160), (1e-160, -1.0, 1e-160)]
+    for a, b, dphi in triples:
+        li, lj = van_leer_pair(a, b, dphi)
+        for got, want in ((li, van_leer(a, dphi)), (lj, van_leer(b, dphi))):
+            assert got == pytest.approx(want, rel=4 * 2.2e-16, abs=0.0), (a, b, dphi)
+        qa = a + dphi if a * dphi > 0 else 1.0
+        qb = b + dphi if b * dphi > 0 else 1.0
+        n_fallback += abs(qa * qb) <= 1e-290
+    assert n_fallback > 0          # the fallback branch was exercised
 
 
 def test_limiter_ids():
