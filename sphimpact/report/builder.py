@@ -139,11 +139,17 @@ class RunData:
         num = self.scene.data["numerics"]
         items = [(k, num.get(k)) for k in NUMERICS if k not in exclude]
         items.append(("effects", str(self.row.get("effects", ""))))
+        # the per-phase scheme choices (out of physics(), so here: two runs that
+        # differ only by one are not one convergence series)
+        for name, ph in sorted(self.scene.data.get("phases", {}).items()):
+            items += [(f"phases.{name}.{k}", repr(ph[k])) for k in self.NUMERICAL_PHASE_KEYS
+                      if k in ph]
         return tuple(items)
 
     #: Phase keys that are numerics, not physics (the mass_ratio_limit effect's,
-    #: the wall_muscl effect's per-phase choice).
-    NUMERICAL_PHASE_KEYS = ("max_mass_ratio", "wall_muscl")
+    #: the wall_muscl effect's per-phase choice, the low_dissipation effect's
+    #: limiter).
+    NUMERICAL_PHASE_KEYS = ("max_mass_ratio", "wall_muscl", "dissipation_limiter")
 
     def physics(self) -> tuple:
         """Everything of the scene but numerics, output and the name, with the
