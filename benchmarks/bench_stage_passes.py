@@ -119,7 +119,8 @@ def main():
     add("shifting gradient", shift_gradient, k_s, True)
     add("shifting finish", lambda: (phase_speed_max(u, phase, ws.umax), shifting_finish(
         k_s, k_ws, k_w, k_m, pi, pj, rr, ee, ff, h, omega, nl.g_h, nl.g_omega, u, phase,
-        ws.umax, par.shift, ws.sgrad, ws.sflag, ws.v0s, ws.divr, False, dtag)), n)
+        ws.umax, par.shift, ws.sgrad, ws.sflag, ws.v0s, ws.divr, False, False, ws.sspeed,
+        dtag)), n)
     add("ghost update (shifted v0)",
         lambda: update_ghosts(x, v0, u, omega, rho, p, c, h, phase, eos, walls, par.gvec, nl,
                               SUPPORT * hmax), nl.g_src.shape[0])

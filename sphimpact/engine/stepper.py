@@ -118,6 +118,7 @@ MODE_ADVANCE, MODE_RHS, MODE_DT = 0, 1, 2
 KREFLECT = key_index("numerics.wall_reflection")   # their values in par.keys
 KSTANDOFF = key_index("numerics.wall_standoff")
 KSURFACE = key_index("numerics.shifting_surface")
+KLOCALSPEED = key_index("numerics.shifting_local_speed")
 WL = effect_index("walls")          # their rows in par.effect_rows
 WM = effect_index("wall_motion")
 SW = effect_index("spring_wall")
@@ -399,7 +400,8 @@ def stepper(sw: Switches):
                         reduce_rows(ws.tbuf, nsh, k0, ws.sgrad)
                     shifting_finish(k_s, k_ws, k_w, k_m, pi, pj, rr, ee, ff, h, omega, nl.g_h,
                                     nl.g_omega, u, phase, ws.umax, par.shift, ws.sgrad, ws.sflag,
-                                    ws.v0s, ws.divr, par.keys[KSURFACE] > 0.5, dtag)
+                                    ws.v0s, ws.divr, par.keys[KSURFACE] > 0.5,
+                                    par.keys[KLOCALSPEED] > 0.5, ws.sspeed, dtag)
                     v0 = ws.v0s
                     if WALLS and par.keys[KSTANDOFF] > 0.0:
                         # numerics.wall_standoff: v0 keeps particles off the walls

@@ -373,10 +373,13 @@ EFFECTS: tuple[Effect, ...] = (
               Key("numerics.wall_standoff",
                   Num("", lambda v: 0 <= v < 1, "must be in [0, 1) (a fraction of the particle "
                                                 "spacing; 0: off)"), 0.0),
-              Key("numerics.shifting_surface", Bool(), False)),
+              Key("numerics.shifting_surface", Bool(), False),
+              Key("numerics.shifting_local_speed", Bool(), False)),
         arrays=(WorkArray("v0s", lambda d, n, nt: (d, n), fill=0.0,
                           doc="transport velocity v0 = u + du"),
                 WorkArray("sgrad", lambda d, n, nt: (d, n), doc="concentration gradient"),
+                WorkArray("sspeed", lambda d, n, nt: (n,),
+                          doc="squared local speed scale U_i^2 (numerics.shifting_local_speed)"),
                 WorkArray("sflag", lambda d, n, nt: (n,), dtype="int8",
                           doc="not shifted: 1 a neighbour of the other phase; 2 at a free "
                               "surface, 3 a neighbour of one (numerics.shifting_surface)")),

@@ -18,7 +18,9 @@ it, so mass per phase is still conserved to round-off):
 
 (a Fickian concentration-gradient shift with the tensile-correction factor of
 Sun et al. 2017, R = 0.2), U_k = the largest speed in the particle's phase k,
-|du_i| capped at U_k / 2. The sum runs over same-phase neighbours and every
+|du_i| capped at U_k / 2 (with numerics.shifting_local_speed, U_k is replaced
+by the local U_i = max |u_j| over the particle's same-phase support, as
+Skillen et al. 2013 scale the shift by the particle's own speed). The sum runs over same-phase neighbours and every
 wall ghost (so a wall does not look like a free surface). No shifting across
 the phase interface (Mokos et al. 2017): a particle with any neighbour of
 the other phase (fluid or ghost) keeps du = 0, so the interface is moved by
@@ -135,6 +137,15 @@ def phase_speed_max(u, phase, umax):
 
 
 @njit(cache=True, inline="always")
+def _speed2(u, i, d):
+    """|u_i|^2."""
+    s = 0.0
+    for a in range(d):
+        s += u[a, i] * u[a, i]
+    return s
+
+
+@njit(cache=True, inline="always")
 def tensile_factor(w, wdx):
     """1 + R (W_ij / W(dx_i, h_ij))^4 from the two kernel shapes (1 where W(dx_i) = 0)."""
     if wdx > 0.0:
@@ -167,8 +178,14 @@ def shifting_gradient_same(k0, k1, pi, pj, rr, ee, ff, h, omega, grad, dtag):
 
 @njit(cache=True)
 def shifting_finish(k_s, k_ws, k_w, k_m, pi, pj, rr, ee, ff, h, omega, gh, gomega, u,
-                    phase, umax, coef, grad, flag, v0, divr, surface, dtag):
+                    phase, umax, coef, grad, flag, v0, divr, surface, local, speed, dtag):
     """The interface flags, the wall-ghost part of grad, then v0 = u + du.
+
+    With ``local`` (numerics.shifting_local_speed, docs/METHOD.md §3.3) the
+    speed scale of du_i is U_i = max |u_j| over i and its same-phase
+    neighbours (into ``speed``, squared first), instead of the phase's
+    largest speed U_k: one fast particle (a gas jet squeezed under a roof)
+    then no longer scales the shift of every particle of its phase.
 
     With ``surface`` (numerics.shifting_surface, docs/METHOD.md §3.3) the free
     surface is respected as the interface is: a particle whose position
@@ -206,12 +223,24 @@ def shifting_finish(k_s, k_ws, k_w, k_m, pi, pj, rr, ee, ff, h, omega, gh, gomeg
                             kernel_shape(lattice_spacing(omega[i], d) * ihig, d))
         for a in range(d):
             grad[a, i] += gomega[g] * fi * ff[k] * ee[a, k]
+    if local:
+        for i in range(n):
+            speed[i] = _speed2(u, i, d)
+        for k in range(k_s):            # U_i^2 = max |u_j|^2 over i's same-phase support
+            i = pi[k]
+            j = pj[k]
+            sj = _speed2(u, j, d)
+            si = _speed2(u, i, d)
+            if sj > speed[i]:
+                speed[i] = sj
+            if si > speed[j]:
+                speed[j] = si
     for i in range(n):
         for a in range(d):
             v0[a, i] = u[a, i]
         if flag[i] != 0:
             continue
-        uk = umax[phase[i]]
+        uk = np.sqrt(speed[i]) if local else umax[phase[i]]
         s = -coef * h[i] * uk
         m2 = 0.0
         for a in range(d):
