@@ -20,11 +20,12 @@ it, so mass per phase is still conserved to round-off):
 Sun et al. 2017, R = 0.2), U_k = the largest speed in the particle's phase k,
 |du_i| capped at U_k / 2 (with numerics.shifting_local_speed, U_k is replaced
 by the local U_i = max |u_j| over the particle's same-phase support, as
-Skillen et al. 2013 scale the shift by the particle's own speed). The sum runs over same-phase neighbours and every
-wall ghost (so a wall does not look like a free surface). No shifting across
-the phase interface (Mokos et al. 2017): a particle with any neighbour of
-the other phase (fluid or ghost) keeps du = 0, so the interface is moved by
-the flow alone and no mass crosses it.
+Skillen et al. 2013 scale the shift by the particle's own speed). The sum
+runs over same-phase neighbours and every wall ghost (so a wall does not look
+like a free surface). No shifting across the phase interface (Mokos et al.
+2017): a particle with any neighbour of the other phase (fluid or ghost)
+keeps du = 0, so the interface is moved by the flow alone and no mass crosses
+it.
 """
 import numpy as np
 from numba import njit
