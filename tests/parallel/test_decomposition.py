@@ -80,6 +80,9 @@ def test_halo_lists_hold_every_particle_near_a_slab():
 # (C = 0.6: within every first-order 2D limit, reports/stability; the scene's default 0.8 needs MUSCL)
 FIRST_ORDER = ["numerics.muscl=false", "numerics.renormalization=false", "numerics.shifting=false",
                "numerics.cfl=0.6"]
+# the shift's local speed scale (a max over each particle's support): within
+# the shift's halo of two supports, no reduction over ranks (docs/METHOD.md §3.3)
+LOCAL_SPEED = ["numerics.shifting_local_speed=true"]
 
 
 def _perturbed_patch(overrides=()):
@@ -106,8 +109,10 @@ def _rhs_of(sc, su, y, idx, umax):
 
 
 @pytest.mark.parametrize("overrides, layers, exact", [((), 2, True), ((), 1, False),
-                                                       (FIRST_ORDER, 1, True)],
-                         ids=["all-effects-2", "all-effects-1", "first-order-1"])
+                                                       (FIRST_ORDER, 1, True),
+                                                       (LOCAL_SPEED, 2, True)],
+                         ids=["all-effects-2", "all-effects-1", "first-order-1",
+                              "local-speed-2"])
 def test_owned_derivatives_need_the_effects_halo_depth(overrides, layers, exact):
     sc, su, y = _perturbed_patch(overrides)
     full = Engine(sc, su)
