@@ -385,7 +385,8 @@ def stepper(sw: Switches):
                         buf[rows.void, nstep] = nvoid
                         buf[rows.fill_bulk, nstep] = cbulk
                 if SHIFTING:
-                    if not sync:
+                    local = par.keys[KLOCALSPEED] > 0.5     # U_i instead of U_k
+                    if not sync and not local:
                         phase_speed_max(u, phase, ws.umax)   # U_k (the driver's under MPI)
                     # the same-phase gradient sum on one or nsh threads, then the rest;
                     # none without a Fickian shift (par.shift = 0: the standoff alone, v0 = u)
@@ -400,8 +401,8 @@ def stepper(sw: Switches):
                         reduce_rows(ws.tbuf, nsh, k0, ws.sgrad)
                     shifting_finish(k_s, k_ws, k_w, k_m, pi, pj, rr, ee, ff, h, omega, nl.g_h,
                                     nl.g_omega, u, phase, ws.umax, par.shift, ws.sgrad, ws.sflag,
-                                    ws.v0s, ws.divr, par.keys[KSURFACE] > 0.5,
-                                    par.keys[KLOCALSPEED] > 0.5, ws.sspeed, dtag)
+                                    ws.v0s, ws.divr, par.keys[KSURFACE] > 0.5, local,
+                                    ws.sspeed, dtag)
                     v0 = ws.v0s
                     if WALLS and par.keys[KSTANDOFF] > 0.0:
                         # numerics.wall_standoff: v0 keeps particles off the walls

@@ -54,7 +54,7 @@ from sphimpact.engine.diagnostics import INTERRUPTED, NON_FINITE, n_record
 from sphimpact.engine.neighbours import cell_order, expire
 from sphimpact.engine.stepper import (AT_DT, AT_STEP, DONE, MODE_ADVANCE, MODE_RHS, NEED_DT,
                                       NEED_FORCE, NEED_HALO, NEED_RECORD, NEED_STATE)
-from sphimpact.physics.effects import effect
+from sphimpact.physics.effects import effect, key_value
 from sphimpact.physics.kernels import SUPPORT
 from sphimpact.physics.shifting import phase_speed_max
 
@@ -149,6 +149,9 @@ class DecomposedEngine:
         self.effects = eng.effects
         self.columns = eng.columns
         self.shifting = bool(eng.switches.shifting)
+        # shifting's U_k, reduced over the ranks at every stage, unless the shift
+        # takes the local scale (numerics.shifting_local_speed: within the halo)
+        self.phase_scale = self.shifting and not key_value(scene, "numerics.shifting_local_speed")
         self.depth = max([1] + [effect(name).halo_supports for name in self.effects])
         lo, hi = setup.domain_lo, setup.domain_hi
         self.axis = int(np.argmax(np.asarray(hi) - np.asarray(lo)))  # the longest extent
@@ -398,7 +401,7 @@ class DecomposedEngine:
                 ys = self.y if s == 0 else e.ws.ystage
                 if s > 0:
                     self._exchange(ys)
-                if self.shifting:
+                if self.phase_scale:
                     self._phase_speed_max(ys)
             elif need == NEED_STATE:
                 self._exchange(self.y)

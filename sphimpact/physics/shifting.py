@@ -122,21 +122,6 @@ def kernel_sums_finish(k_s, k_w, k_m, pi, pj, rr, ff, h, omega, gh, gomega, out,
     return cmin, nvoid, cbulk
 
 
-@njit(cache=True)
-def phase_speed_max(u, phase, umax):
-    """umax[k] = max |u_i| over the particles of phase k (U_k above)."""
-    d = u.shape[0]
-    umax[:] = 0.0
-    for i in range(u.shape[1]):
-        s2 = 0.0
-        for a in range(d):
-            s2 += u[a, i] * u[a, i]
-        if s2 > umax[phase[i]]:
-            umax[phase[i]] = s2
-    for q in range(umax.shape[0]):
-        umax[q] = np.sqrt(umax[q])
-
-
 @njit(cache=True, inline="always")
 def _speed2(u, i, d):
     """|u_i|^2."""
@@ -144,6 +129,19 @@ def _speed2(u, i, d):
     for a in range(d):
         s += u[a, i] * u[a, i]
     return s
+
+
+@njit(cache=True)
+def phase_speed_max(u, phase, umax):
+    """umax[k] = max |u_i| over the particles of phase k (U_k above)."""
+    d = u.shape[0]
+    umax[:] = 0.0
+    for i in range(u.shape[1]):
+        s2 = _speed2(u, i, d)
+        if s2 > umax[phase[i]]:
+            umax[phase[i]] = s2
+    for q in range(umax.shape[0]):
+        umax[q] = np.sqrt(umax[q])
 
 
 @njit(cache=True, inline="always")

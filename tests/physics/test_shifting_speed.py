@@ -20,7 +20,7 @@ FAST = 5.0          # m/s, one particle; the others move at <= 0.05 m/s
 
 
 def _shift(extra):
-    """(du, positions, speeds, h, engine) of one RHS of the jittered tank at
+    """(du, positions, speeds, h, the fast particle) of one RHS of the jittered tank at
     rest with a small random velocity and one fast particle in the bulk."""
     sc = load_scene("tank_at_rest_2d", [f"numerics.dx={DX}", "numerics.shifting=true",
                                         *extra])
