@@ -165,6 +165,13 @@ def main():
         add(name, lambda var=var: (start_derivative(v0, out), F.same_phase(
             var, k0, k_s, pi, pj, rr, ee, av, omega, rho, u, p, c, v0, phase, eos, ws.grad,
             par.gvec, dm, domega, dq, dtag)), k_s)
+    # the same loop without its vector path (fluxes.same_phase_loop: the general path
+    # alone, the result bitwise the same); its compile is apart, in best()'s first call
+    general = F.same_phase_loop(True, F.VANLEER if int(sw.same_variant) >= 6 else F.MINMOD,
+                                int(sw.riemann), False, vector=False)
+    add("  (general path alone)", lambda: (start_derivative(v0, out), general(
+        k0, k_s, pi, pj, rr, ee, av, omega, rho, u, p, c, v0, phase, eos, ws.grad, par.gvec, dm,
+        domega, dq, dtag)), k_s)
     add("interface fluxes",
         lambda: F.iface_ac_g(k_w, k_m, pi, pj, rr, ee, av, omega, rho, u, p, c, v0, phase,
                              omega, rho, u, p, c, v0, phase, eos, par.gvec, domega, dq,

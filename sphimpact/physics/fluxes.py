@@ -43,9 +43,9 @@ from numba import njit
 from sphimpact.jit import variant
 
 from sphimpact.physics.eos import (RHO0, C0, GAMMA, PBG, PMIN, PREF, DLIM, MRAT, WAPP, WFO,
-                                   density_sound_constants, eos_density_sound,
-                                   eos_density_sound_near)
-from sphimpact.physics.muscl import MINMOD, VANLEER, limited_states
+                                   SERIES_DELTA, SERIES_TERMS, density_sound_constants,
+                                   eos_density_sound, eos_density_sound_near)
+from sphimpact.physics.muscl import MINMOD, PAIR_TINY, VANLEER, limited_states
 from sphimpact.physics.walls import ghost_slopes
 from sphimpact.physics.riemann import (acoustic_contact, acoustic_sample_lim, acoustic_star_lim,
                                        exact_sample, exact_star)
@@ -55,25 +55,240 @@ RIEMANN_SOLVERS = {"acoustic": ACOUSTIC, "exact": EXACT}
 BLOCK = 64  # pairs per block of the same-phase loop (its work arrays stay in L1)
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _vector_block(kb, nb, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad,
+                  kk, bs, rows, dm, domega, dq, opts, dtag):
+    """The vector path of same_phase_loop (MUSCL, acoustic solver) over the nb pairs
+    from kb: True when the block is done (fluxes scattered into dm, domega,
+    dq), False, with nothing written but the work rows, when the general path
+    must compute it (see there). The loops over q are written as the general
+    path's operations in its order, with selects instead of branches.
+
+    ``rows``: the block's work arrays (same_phase_loop); ``opts``: (limiter,
+    the EOS series' terms and range, van_leer_pair's guard), the loop's
+    constants. Inlined into the loop by numba's IR inliner, so that the
+    constants fold and nothing is called per block (hence the two tuples: a
+    call of 30 arguments or more is compiled by Python as one *args call,
+    which the inliner refuses)."""
+    xi, xj, si_, sj_, xl, xr, vrho, vc, vsw, vvm, vfm, vfq = rows
+    limiter, nterms, sdelta, tiny = opts
+    d = dtag.ndim
+    nv = 1 + d
+    ph = phasee[pi[kb]]
+    mr = eos[ph, MRAT]
+    same = True
+    # ---- gather (scalar): both particles' values and slopes ----
+    for q in range(nb):
+        k = kb + q
+        i = pi[k]
+        j = pj[k]
+        if phasee[i] != ph or (mr < np.inf and (rhoe[i] * omegae[i] * mr < rhoe[j] * omegae[j]
+                                                or rhoe[j] * omegae[j] * mr
+                                                < rhoe[i] * omegae[i])):
+            same = False
+        r = rr[k]
+        xi[0, q] = pe[i]
+        xj[0, q] = pe[j]
+        for b in range(d):
+            xi[1 + b, q] = ue[b, i]
+            xj[1 + b, q] = ue[b, j]
+        for v in range(nv):
+            gi = 0.0
+            gj = 0.0
+            for a in range(d):
+                gi += grad[i, v, a] * ee[a, k]
+                gj += grad[j, v, a] * ee[a, k]
+            si_[v, q] = gi * r
+            sj_[v, q] = gj * r
+        vrho[0, q] = rhoe[i]
+        vrho[1, q] = rhoe[j]
+        vc[0, q] = ce[i]
+        vc[1, q] = ce[j]
+        s = 0.0
+        dv = 0.0
+        for a in range(d):
+            vma = 0.5 * (v0e[a, i] + v0e[a, j])
+            vvm[a, q] = vma
+            s += vma * ee[a, k]
+            dv += (v0e[a, j] - v0e[a, i]) * av[a, k]
+        w = omegae[i] * omegae[j]
+        vsw[0, q] = s
+        vsw[1, q] = w
+        vsw[2, q] = w * dv
+    if not same:
+        return False
+    # ---- the states (vector): MUSCL (limited_states) and the EOS near each side ----
+    nbad = 0
+    for v in range(nv):
+        for q in range(nb):
+            a_ = si_[v, q]
+            b_ = sj_[v, q]
+            dphi = xj[v, q] - xi[v, q]
+            if limiter == MINMOD:
+                la = 0.0 if a_ * dphi <= 0.0 else (a_ if abs(a_) < abs(dphi) else dphi)
+                lb = 0.0 if b_ * dphi <= 0.0 else (b_ if abs(b_) < abs(dphi) else dphi)
+            else:
+                # van_leer_pair, its guard counted (nbad) instead of taken
+                ad = a_ * dphi
+                bd = b_ * dphi
+                na = 2.0 * ad if ad > 0.0 else 0.0
+                nb_ = 2.0 * bd if bd > 0.0 else 0.0
+                qa = a_ + dphi if ad > 0.0 else 1.0
+                qb = b_ + dphi if bd > 0.0 else 1.0
+                qq = qa * qb
+                good = abs(qq) > tiny
+                nbad += 0 if good else 1
+                x = 1.0 / (qq if good else 1.0)
+                la = na * qb * x
+                lb = nb_ * qa * x
+            xl[v, q] = xi[v, q] + 0.5 * la
+            xr[v, q] = xj[v, q] - 0.5 * lb
+    # eos_density_sound_near of both sides, its series (the power counted in nbad)
+    pref = eos[ph, PREF]
+    pmin = eos[ph, PMIN]
+    kp = kk[ph]
+    for q in range(nb):
+        p_i = xi[0, q]
+        p_j = xj[0, q]
+        kai = p_i - pref + kp
+        kaj = p_j - pref + kp
+        inv = 1.0 / (kai * kaj)
+        ika = kaj * inv
+        ikb = kai * inv
+        dl = (xl[0, q] - p_i) * ika
+        dr = (xr[0, q] - p_j) * ikb
+        good = (abs(dl) < sdelta and ika > 0.0 and p_i > pmin
+                and abs(dr) < sdelta and ikb > 0.0 and p_j > pmin)
+        nbad += 0 if good else 1
+        sl = bs[ph, 0, nterms - 1]
+        cl = bs[ph, 1, nterms - 1]
+        sr = sl
+        cr = cl
+        for t in range(nterms - 2, -1, -1):
+            sl = sl * dl + bs[ph, 0, t]
+            cl = cl * dl + bs[ph, 1, t]
+            sr = sr * dr + bs[ph, 0, t]
+            cr = cr * dr + bs[ph, 1, t]
+        vrho[2, q] = vrho[0, q] * sl
+        vc[2, q] = vc[0, q] * cl
+        vrho[3, q] = vrho[1, q] * sr
+        vc[3, q] = vc[1, q] * cr
+    if nbad > 0:
+        return False
+    # ---- Riemann problems (acoustic_sample_lim) and fluxes (vector) ----
+    eta = eos[ph, DLIM]
+    pc = eos[ph, PMIN]
+    pbg = eos[ph, PBG]
+    for q in range(nb):
+        k = kb + q
+        uln = 0.0
+        urn = 0.0
+        for a in range(d):
+            uln += xl[1 + a, q] * ee[a, k]
+            urn += xr[1 + a, q] * ee[a, k]
+        pl = xl[0, q]
+        pr = xr[0, q]
+        rl = vrho[2, q]
+        rrho = vrho[3, q]
+        cl = vc[2, q]
+        cr = vc[3, q]
+        s = vsw[0, q]
+        # acoustic_contact
+        zl = rl * cl
+        zr = rrho * cr
+        izs = 1.0 / (zl + zr)
+        du = uln - urn
+        if eta > 0.0:
+            cm = 0.5 * (cl + cr)
+            du *= min(eta * max(du, 0.0), cm) / cm
+        ustar = (zl * uln + zr * urn + pl - pr) * izs
+        pstar = (zr * pl + zl * pr + zl * zr * du) * izs
+        # the sample on the ray s: left/right state, or the star state of the side
+        left = s <= ustar
+        rE = rl + (pstar - pl) / (cl * cl) if left else rrho + (pstar - pr) / (cr * cr)
+        unE = ustar
+        pE = pstar
+        if s <= uln - cl:
+            rE = rl
+            unE = uln
+            pE = pl
+        elif s >= urn + cr:
+            rE = rrho
+            unE = urn
+            pE = pr
+        if pE < pc:
+            pE = pc
+        w = vsw[1, q]
+        pq = pE - pbg
+        rel = 0.0
+        for a in range(d):
+            # u_E: normal part from the Riemann problem, tangential part upwind
+            uEa = xl[1 + a, q] + (unE - uln) * ee[a, k] if left else (
+                xr[1 + a, q] + (unE - urn) * ee[a, k])
+            rel += (uEa - vvm[a, q]) * av[a, k]
+            vfq[a, q] = uEa
+        vfm[q] = 2.0 * w * rE * rel
+        for a in range(d):
+            vfq[a, q] = 2.0 * w * (rE * vfq[a, q] * rel + pq * av[a, k])
+    # ---- scatter (scalar) ----
+    for q in range(nb):
+        k = kb + q
+        i = pi[k]
+        j = pj[k]
+        fm = vfm[q]
+        dm[i] -= fm
+        dm[j] += fm
+        for a in range(d):
+            dq[a, i] -= vfq[a, q]
+            dq[a, j] += vfq[a, q]
+        domega[i] += vsw[2, q]
+        domega[j] += vsw[2, q]
+    return True
+
+
 @lru_cache(maxsize=None)
-def same_phase_loop(muscl: bool, limiter: int, riemann: int, hydrostatic: bool):
+def same_phase_loop(muscl: bool, limiter: int, riemann: int, hydrostatic: bool,
+                    vector: bool = True):
     """Serial loop over the same-phase pairs [k0, k1), specialised for one
     option set.
 
-    The pairs go by blocks of BLOCK, in two passes: the left/right states of
-    every pair of the block (reconstruction and EOS), then the Riemann problems
-    and the scatter. Each pass is a short loop body whose pairs are
-    independent, so the processor overlaps consecutive pairs (the states of a
-    pair are a long chain: limiter division, power, square root).
+    The pairs go by blocks of BLOCK. With MUSCL and the acoustic solver (and
+    ``vector``) a block goes first through the *vector path* (docs/METHOD.md §7.4): a
+    scalar gather of both particles' values and slopes into the block's rows
+    (one per variable, one column per pair), then the MUSCL states, the EOS of
+    the states, the Riemann problems and the fluxes as loops over the block's
+    pairs with selects and no call, which the compiler turns into SIMD
+    instructions (8 pairs per instruction with AVX-512), then the scalar
+    scatter. Its operations, and their order, are those of the general path
+    below, so the result is the same bit for bit (tests/physics/
+    test_flux_vector_path.py). A block whose pairs belong to two phases, that
+    holds a pair beyond its phase's mass-ratio limit, or that needs one of the
+    guarded fallbacks (van_leer_pair's two divisions, the EOS power of
+    eos_density_sound_near) is computed by the general path instead. (First
+    order, the vector path measured no faster than the general one: its
+    states are the particles' own, the gather and the scatter are the loop.)
+
+    The general path, in two passes: the left/right states of every pair of
+    the block (reconstruction and EOS), then the Riemann problems and the
+    scatter. Each pass is a short loop body whose pairs are independent, so
+    the processor overlaps consecutive pairs (the states of a pair are a long
+    chain: limiter division, power, square root).
 
     ``hydrostatic`` (first order with gravity): the states are carried to the
     pair midpoint along the hydrostatic gradient, p_L = p_i + rho_i g.(x_mid - x_i),
     so that a fluid at rest in equilibrium sees no Riemann wave (well-balanced;
-    MUSCL reconstruction does the same through its gradients)."""
+    MUSCL reconstruction does the same through its gradients).
+
+    ``vector = False`` compiles the general path alone (the tests' reference)."""
+    fast = vector and muscl and riemann == ACOUSTIC
+    nterms = SERIES_TERMS
+    sdelta = SERIES_DELTA
+    tiny = PAIR_TINY
 
     def loop(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad,
              gvec, dm, domega, dq, dtag):
         d = dtag.ndim   # dtag: an array of ndim d, so that d is a compile-time constant
+        nv = 1 + d      # the reconstructed variables p, u_0, .., u_{d-1}
         # block work arrays: p, rho, c and u of both sides
         bpl = np.empty(BLOCK)
         bpr = np.empty(BLOCK)
@@ -85,9 +300,30 @@ def same_phase_loop(muscl: bool, limiter: int, riemann: int, hydrostatic: bool):
         bur = np.empty((BLOCK, d))
         uE = np.empty(d)
         vm = np.empty(d)
+        # [vector path] the block's rows: one per variable, one column per pair
+        xi = np.empty((nv, BLOCK))     # phi_i, phi_j
+        xj = np.empty((nv, BLOCK))
+        si_ = np.empty((nv, BLOCK))    # r grad phi . e of each side (or the hydrostatic term)
+        sj_ = np.empty((nv, BLOCK))
+        xl = np.empty((nv, BLOCK))     # the states phi_L, phi_R
+        xr = np.empty((nv, BLOCK))
+        vrho = np.empty((4, BLOCK))    # rho_i, rho_j, then rho_L, rho_R
+        vc = np.empty((4, BLOCK))      # c_i, c_j, then c_L, c_R
+        vsw = np.empty((3, BLOCK))     # v0_ij . e, w = omega_i omega_j, w (v0_j - v0_i).A
+        vvm = np.empty((d, BLOCK))     # v0_ij
+        vfm = np.empty(BLOCK)          # the mass and momentum fluxes
+        vfq = np.empty((d, BLOCK))
+        rows = (xi, xj, si_, sj_, xl, xr, vrho, vc, vsw, vvm, vfm, vfq)
+        opts = (limiter, nterms, sdelta, tiny)
         kk, ig, bs = density_sound_constants(eos)   # per-phase EOS constants
         for kb in range(k0, k1, BLOCK):
             ke = min(kb + BLOCK, k1)
+            if fast:
+                # [vector path] the block at once, where it can (see above)
+                if _vector_block(kb, ke - kb, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce,
+                                 v0e, phasee, eos, grad, kk, bs, rows, dm, domega, dq,
+                                 opts, dtag):
+                    continue
             # ---- pass 1: the states of the block's pairs ----
             for k in range(kb, ke):
                 q = k - kb
@@ -230,8 +466,8 @@ def same_phase_loop(muscl: bool, limiter: int, riemann: int, hydrostatic: bool):
                 domega[i] += w * dv
                 domega[j] += w * dv
 
-    return variant(loop, "same_" + same_phase_tag(muscl, limiter, riemann, hydrostatic),
-                   error_model="numpy")
+    return variant(loop, "same_" + same_phase_tag(muscl, limiter, riemann, hydrostatic)
+                   + ("" if vector else "_ref"), error_model="numpy")
 
 
 @lru_cache(maxsize=None)
