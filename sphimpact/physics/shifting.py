@@ -154,25 +154,52 @@ def tensile_factor(w, wdx):
     return 1.0
 
 
-@njit(cache=True)
+#: pairs per block of shifting_gradient_same (its work rows stay in L1)
+SHIFT_BLOCK = 64
+
+
+@njit(cache=True, error_model="numpy")
 def shifting_gradient_same(k0, k1, pi, pj, rr, ee, ff, h, omega, grad, dtag):
     """grad_i += sum_j omega_j f_ij grad_i W_ij over the same-phase pairs
     [k0, k1) (antisymmetric kernel gradient with the tensile factor f). The
     shift is this sum (on threads for many pairs, engine/threads.py), then
-    ``shifting_finish``; the stage (engine/stepper.py) zeroes grad first."""
+    ``shifting_finish``; the stage (engine/stepper.py) zeroes grad first.
+
+    By blocks of SHIFT_BLOCK pairs: gather h and omega of both particles,
+    the pairs' factors omega_j f_ij and omega_i f_ji in a loop without a
+    branch or a call that remains after inlining (the compiler's SIMD
+    instructions: the division, the roots and the tensile divisions of 8
+    pairs at once with AVX-512), then the scatter; the same operations in the
+    same order as pair by pair (docs/METHOD.md §7.4)."""
     d = dtag.ndim
-    for k in range(k0, k1):
-        i = pi[k]
-        j = pj[k]
-        ihij = 1.0 / (0.5 * (h[i] + h[j]))
-        # W_ij / W(dx_i, h_ij): the kernel's norm cancels, a ratio of shapes
-        w = kernel_shape(rr[k] * ihij, d)
-        fi = tensile_factor(w, kernel_shape(lattice_spacing(omega[i], d) * ihij, d))
-        fj = tensile_factor(w, kernel_shape(lattice_spacing(omega[j], d) * ihij, d))
-        for a in range(d):
-            gw = ff[k] * ee[a, k]       # grad_i W_ij = F e_ij; grad_j W_ji = -F e_ij
-            grad[a, i] += omega[j] * fi * gw
-            grad[a, j] -= omega[i] * fj * gw
+    hw = np.empty((2, SHIFT_BLOCK))    # h_i, h_j
+    ow = np.empty((2, SHIFT_BLOCK))    # omega_i, omega_j
+    cf = np.empty((2, SHIFT_BLOCK))    # omega_j f_ij, omega_i f_ji
+    for kb in range(k0, k1, SHIFT_BLOCK):
+        nb = min(SHIFT_BLOCK, k1 - kb)
+        for q in range(nb):
+            i = pi[kb + q]
+            j = pj[kb + q]
+            hw[0, q] = h[i]
+            hw[1, q] = h[j]
+            ow[0, q] = omega[i]
+            ow[1, q] = omega[j]
+        for q in range(nb):
+            ihij = 1.0 / (0.5 * (hw[0, q] + hw[1, q]))
+            # W_ij / W(dx_i, h_ij): the kernel's norm cancels, a ratio of shapes
+            w = kernel_shape(rr[kb + q] * ihij, d)
+            fi = tensile_factor(w, kernel_shape(lattice_spacing(ow[0, q], d) * ihij, d))
+            fj = tensile_factor(w, kernel_shape(lattice_spacing(ow[1, q], d) * ihij, d))
+            cf[0, q] = ow[1, q] * fi
+            cf[1, q] = ow[0, q] * fj
+        for q in range(nb):
+            k = kb + q
+            i = pi[k]
+            j = pj[k]
+            for a in range(d):
+                gw = ff[k] * ee[a, k]       # grad_i W_ij = F e_ij; grad_j W_ji = -F e_ij
+                grad[a, i] += cf[0, q] * gw
+                grad[a, j] -= cf[1, q] * gw
 
 
 @njit(cache=True)
