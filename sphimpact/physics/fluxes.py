@@ -45,7 +45,7 @@ from sphimpact.jit import variant
 from sphimpact.physics.eos import (RHO0, C0, GAMMA, PBG, PMIN, PREF, DLIM, MRAT, WAPP, WFO,
                                    SERIES_DELTA, SERIES_TERMS, density_sound_constants,
                                    eos_density_sound, eos_density_sound_near)
-from sphimpact.physics.muscl import MINMOD, PAIR_TINY, VANLEER, limited_states
+from sphimpact.physics.muscl import MINMOD, VANLEER, limited_states
 from sphimpact.physics.walls import ghost_slopes
 from sphimpact.physics.riemann import (acoustic_contact, acoustic_sample_lim, acoustic_star_lim,
                                        exact_sample, exact_star)
@@ -55,29 +55,49 @@ RIEMANN_SOLVERS = {"acoustic": ACOUSTIC, "exact": EXACT}
 BLOCK = 64  # pairs per block of the same-phase loop (its work arrays stay in L1)
 
 
+@njit(cache=True, inline="always")
+def vector_rows(dtag):
+    """The work rows of _vector_block, one per variable, one column per pair of
+    a block: (phi_i, phi_j, grad phi_i . e, grad phi_j . e, phi_L, phi_R, each
+    (1 + d, BLOCK) for phi = p, u_0, .., u_{d-1}; rho and c, each (4, BLOCK):
+    rows i, j, L, R; (4, BLOCK): v0_ij . e, w = omega_i omega_j, w (v0_j -
+    v0_i).A, r; v0_ij (d, BLOCK); the mass flux (BLOCK,) and the momentum
+    flux (d, BLOCK)). Inlined into the loop: the compiler then sees fresh
+    allocations that alias no other array, and vectorises the block loops
+    without run-time overlap checks (called as a function, the MUSCL loop took
+    6.4 instead of 4.9 ms at R1, Delta x = 0.1 m)."""
+    d = dtag.ndim
+    nv = 1 + d
+    return (np.empty((nv, BLOCK)), np.empty((nv, BLOCK)), np.empty((nv, BLOCK)),
+            np.empty((nv, BLOCK)), np.empty((nv, BLOCK)), np.empty((nv, BLOCK)),
+            np.empty((4, BLOCK)), np.empty((4, BLOCK)), np.empty((4, BLOCK)),
+            np.empty((d, BLOCK)), np.empty(BLOCK), np.empty((d, BLOCK)))
+
+
 @njit(cache=True, inline="always", error_model="numpy")
 def _vector_block(kb, nb, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad,
                   kk, bs, rows, dm, domega, dq, opts, dtag):
     """The vector path of same_phase_loop (MUSCL, acoustic solver) over the nb pairs
     from kb: True when the block is done (fluxes scattered into dm, domega,
     dq), False, with nothing written but the work rows, when the general path
-    must compute it (see there). The loops over q are written as the general
-    path's operations in its order, with selects instead of branches.
+    must compute it (see there). The loops over q call the general path's own
+    limited_states and acoustic_contact (inlined: no call remains) and write
+    out eos_density_sound_near's series and acoustic_sample_lim's sample with
+    selects, the same operations in the same order.
 
-    ``rows``: the block's work arrays (same_phase_loop); ``opts``: (limiter,
-    the EOS series' terms and range, van_leer_pair's guard), the loop's
-    constants. Inlined into the loop by numba's IR inliner, so that the
+    ``rows``: the block's work arrays (vector_rows); ``opts``: (limiter,
+    the EOS series' terms and range), the loop's constants. Inlined into the loop by numba's IR inliner, so that the
     constants fold and nothing is called per block (hence the two tuples: a
     call of 30 arguments or more is compiled by Python as one *args call,
     which the inliner refuses)."""
     xi, xj, si_, sj_, xl, xr, vrho, vc, vsw, vvm, vfm, vfq = rows
-    limiter, nterms, sdelta, tiny = opts
+    limiter, nterms, sdelta = opts
     d = dtag.ndim
     nv = 1 + d
     ph = phasee[pi[kb]]
     mr = eos[ph, MRAT]
     same = True
-    # ---- gather (scalar): both particles' values and slopes ----
+    # ---- gather (scalar): both particles' values and slopes grad phi . e ----
     for q in range(nb):
         k = kb + q
         i = pi[k]
@@ -98,8 +118,8 @@ def _vector_block(kb, nb, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, pha
             for a in range(d):
                 gi += grad[i, v, a] * ee[a, k]
                 gj += grad[j, v, a] * ee[a, k]
-            si_[v, q] = gi * r
-            sj_[v, q] = gj * r
+            si_[v, q] = gi
+            sj_[v, q] = gj
         vrho[0, q] = rhoe[i]
         vrho[1, q] = rhoe[j]
         vc[0, q] = ce[i]
@@ -115,34 +135,15 @@ def _vector_block(kb, nb, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, pha
         vsw[0, q] = s
         vsw[1, q] = w
         vsw[2, q] = w * dv
+        vsw[3, q] = r
     if not same:
         return False
     # ---- the states (vector): MUSCL (limited_states) and the EOS near each side ----
     nbad = 0
     for v in range(nv):
         for q in range(nb):
-            a_ = si_[v, q]
-            b_ = sj_[v, q]
-            dphi = xj[v, q] - xi[v, q]
-            if limiter == MINMOD:
-                la = 0.0 if a_ * dphi <= 0.0 else (a_ if abs(a_) < abs(dphi) else dphi)
-                lb = 0.0 if b_ * dphi <= 0.0 else (b_ if abs(b_) < abs(dphi) else dphi)
-            else:
-                # van_leer_pair, its guard counted (nbad) instead of taken
-                ad = a_ * dphi
-                bd = b_ * dphi
-                na = 2.0 * ad if ad > 0.0 else 0.0
-                nb_ = 2.0 * bd if bd > 0.0 else 0.0
-                qa = a_ + dphi if ad > 0.0 else 1.0
-                qb = b_ + dphi if bd > 0.0 else 1.0
-                qq = qa * qb
-                good = abs(qq) > tiny
-                nbad += 0 if good else 1
-                x = 1.0 / (qq if good else 1.0)
-                la = na * qb * x
-                lb = nb_ * qa * x
-            xl[v, q] = xi[v, q] + 0.5 * la
-            xr[v, q] = xj[v, q] - 0.5 * lb
+            xl[v, q], xr[v, q] = limited_states(xi[v, q], xj[v, q], si_[v, q], sj_[v, q],
+                                                vsw[3, q], limiter)
     # eos_density_sound_near of both sides, its series (the power counted in nbad)
     pref = eos[ph, PREF]
     pmin = eos[ph, PMIN]
@@ -193,16 +194,7 @@ def _vector_block(kb, nb, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, pha
         cl = vc[2, q]
         cr = vc[3, q]
         s = vsw[0, q]
-        # acoustic_contact
-        zl = rl * cl
-        zr = rrho * cr
-        izs = 1.0 / (zl + zr)
-        du = uln - urn
-        if eta > 0.0:
-            cm = 0.5 * (cl + cr)
-            du *= min(eta * max(du, 0.0), cm) / cm
-        ustar = (zl * uln + zr * urn + pl - pr) * izs
-        pstar = (zr * pl + zl * pr + zl * zr * du) * izs
+        pstar, ustar = acoustic_contact(rl, uln, pl, cl, rrho, urn, pr, cr, eta)
         # the sample on the ray s: left/right state, or the star state of the side
         left = s <= ustar
         rE = rl + (pstar - pl) / (cl * cl) if left else rrho + (pstar - pr) / (cr * cr)
@@ -262,9 +254,9 @@ def same_phase_loop(muscl: bool, limiter: int, riemann: int, hydrostatic: bool,
     scatter. Its operations, and their order, are those of the general path
     below, so the result is the same bit for bit (tests/physics/
     test_flux_vector_path.py). A block whose pairs belong to two phases, that
-    holds a pair beyond its phase's mass-ratio limit, or that needs one of the
-    guarded fallbacks (van_leer_pair's two divisions, the EOS power of
-    eos_density_sound_near) is computed by the general path instead. (First
+    holds a pair beyond its phase's mass-ratio limit, or that needs the EOS
+    power of eos_density_sound_near (a state beyond the series' range, a
+    particle on the cavitation floor) is computed by the general path instead. (First
     order, the vector path measured no faster than the general one: its
     states are the particles' own, the gather and the scatter are the loop.)
 
@@ -283,7 +275,6 @@ def same_phase_loop(muscl: bool, limiter: int, riemann: int, hydrostatic: bool,
     fast = vector and muscl and riemann == ACOUSTIC
     nterms = SERIES_TERMS
     sdelta = SERIES_DELTA
-    tiny = PAIR_TINY
 
     def loop(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad,
              gvec, dm, domega, dq, dtag):
@@ -300,21 +291,8 @@ def same_phase_loop(muscl: bool, limiter: int, riemann: int, hydrostatic: bool,
         bur = np.empty((BLOCK, d))
         uE = np.empty(d)
         vm = np.empty(d)
-        # [vector path] the block's rows: one per variable, one column per pair
-        xi = np.empty((nv, BLOCK))     # phi_i, phi_j
-        xj = np.empty((nv, BLOCK))
-        si_ = np.empty((nv, BLOCK))    # r grad phi . e of each side (or the hydrostatic term)
-        sj_ = np.empty((nv, BLOCK))
-        xl = np.empty((nv, BLOCK))     # the states phi_L, phi_R
-        xr = np.empty((nv, BLOCK))
-        vrho = np.empty((4, BLOCK))    # rho_i, rho_j, then rho_L, rho_R
-        vc = np.empty((4, BLOCK))      # c_i, c_j, then c_L, c_R
-        vsw = np.empty((3, BLOCK))     # v0_ij . e, w = omega_i omega_j, w (v0_j - v0_i).A
-        vvm = np.empty((d, BLOCK))     # v0_ij
-        vfm = np.empty(BLOCK)          # the mass and momentum fluxes
-        vfq = np.empty((d, BLOCK))
-        rows = (xi, xj, si_, sj_, xl, xr, vrho, vc, vsw, vvm, vfm, vfq)
-        opts = (limiter, nterms, sdelta, tiny)
+        rows = vector_rows(dtag)      # [vector path] the block's rows
+        opts = (limiter, nterms, sdelta)
         kk, ig, bs = density_sound_constants(eos)   # per-phase EOS constants
         for kb in range(k0, k1, BLOCK):
             ke = min(kb + BLOCK, k1)

@@ -9,8 +9,10 @@ kind of block occurs: smooth single-phase blocks (the vector path), blocks
 whose pairs belong to both phases, blocks with a pair beyond the mass-ratio
 limit, pressure jumps beyond the EOS series' range (the power), a particle
 on the cavitation floor, and van Leer slopes whose product underflows (the
-guarded two divisions). ``_vector_block`` is also called alone on such blocks:
-it must take the smooth ones and refuse the others without writing a rate."""
+guarded two divisions of van_leer_pair, which the vector path calls as well).
+``_vector_block`` is also called alone on such blocks: it must take the smooth
+ones, refuse those the general path must compute without writing a rate, and
+equal the general path on the others."""
 import numpy as np
 import pytest
 
@@ -19,7 +21,7 @@ from sphimpact.physics import fluxes as F
 from sphimpact.physics.eos import (C0, GAMMA, PREF, RHO0, SERIES_DELTA, SERIES_TERMS,
                                    density_sound_constants, eos_density, eos_pressure,
                                    eos_sound_speed, phase_table)
-from sphimpact.physics.muscl import MINMOD, PAIR_TINY, VANLEER
+from sphimpact.physics.muscl import MINMOD, VANLEER
 
 P0 = 1.0e5
 TABLE = phase_table([dict(rho0=1000.0, c0=60.0, gamma=7.0, p_ref=P0, p_cavitation=2339.0,
@@ -122,13 +124,11 @@ def _block(s, kb, limiter=VANLEER):
     domega = np.zeros(n)
     dq = np.zeros((D, n))
     kk, _, bs = density_sound_constants(TABLE)
-    w = lambda rows: np.zeros((rows, BLOCK))   # noqa: E731
     ok = F._vector_block(
         np.int64(kb), np.int64(nb), s["pi"], s["pj"], s["rr"], s["ee"], s["av"], s["omega"],
         s["rho"], s["u"], s["p"], s["c"], s["v0"], s["phase"], TABLE, s["grad"], kk, bs,
-        (w(1 + D), w(1 + D), w(1 + D), w(1 + D), w(1 + D), w(1 + D), w(4), w(4), w(3), w(D),
-         np.zeros(BLOCK), w(D)), dm, domega, dq,
-        (limiter, SERIES_TERMS, SERIES_DELTA, PAIR_TINY), dim_tag(D))
+        F.vector_rows(dim_tag(D)), dm, domega, dq,
+        (limiter, SERIES_TERMS, SERIES_DELTA), dim_tag(D))
     return ok, (dm, domega, dq)
 
 
@@ -149,8 +149,9 @@ def test_vector_block_takes_smooth_blocks_and_refuses_the_others():
     for kb in mixed[:4]:
         ok, rates = _block(smooth, kb)
         assert not ok and all(not np.any(r) for r in rates)
-    # the rough state: every single-phase block that the smooth state had taken and
-    # that now holds a jump, a floor particle, a mass ratio or an underflow is refused
+    # the rough state: a single-phase block that the smooth state had taken is refused
+    # where it now holds a jump, a floor particle or a mass ratio beyond the limit,
+    # and equal to the general path where it is taken (the underflows among them)
     refused = 0
     for kb in taken:
         ok, rates = _block(rough, kb)
