@@ -85,11 +85,11 @@ def _vector_block(kb, nb, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, pha
     out eos_density_sound_near's series and acoustic_sample_lim's sample with
     selects, the same operations in the same order.
 
-    ``rows``: the block's work arrays (vector_rows); ``opts``: (limiter,
-    the EOS series' terms and range), the loop's constants. Inlined into the loop by numba's IR inliner, so that the
-    constants fold and nothing is called per block (hence the two tuples: a
-    call of 30 arguments or more is compiled by Python as one *args call,
-    which the inliner refuses)."""
+    ``rows``: the block's work arrays (vector_rows); ``opts``: (limiter, the
+    EOS series' terms and range), the loop's constants. Inlined into the loop
+    by numba's IR inliner, so that the constants fold and nothing is called
+    per block (hence the two tuples: a call of 30 arguments or more is
+    compiled by Python as one *args call, which the inliner refuses)."""
     xi, xj, si_, sj_, xl, xr, vrho, vc, vsw, vvm, vfm, vfq = rows
     limiter, nterms, sdelta = opts
     d = dtag.ndim

@@ -169,8 +169,9 @@ def shifting_gradient_same(k0, k1, pi, pj, rr, ee, ff, h, omega, grad, dtag):
     the pairs' factors omega_j f_ij and omega_i f_ji in a loop without a
     branch or a call that remains after inlining (the compiler's SIMD
     instructions: the division, the roots and the tensile divisions of 8
-    pairs at once with AVX-512), then the scatter; the same operations in the
-    same order as pair by pair (docs/METHOD.md §7.4)."""
+    pairs at once with AVX-512; in 3D the cube root is a power, a call, and
+    the loop stays scalar), then the scatter; the same operations in the same
+    order as pair by pair (docs/METHOD.md §7.4)."""
     d = dtag.ndim
     hw = np.empty((2, SHIFT_BLOCK))    # h_i, h_j
     ow = np.empty((2, SHIFT_BLOCK))    # omega_i, omega_j
