@@ -127,14 +127,29 @@ def eos_density_sound_near(p, p_i, rho_i, c_i, ika, pmin, rho0, c0, k, inv_gamma
     sits on the cavitation floor pmin (there rho_i is not rho(p_i)),
     eos_density_sound itself."""
     delta = (p - p_i) * ika
-    if abs(delta) < SERIES_DELTA and ika > 0.0 and p_i > pmin:
-        sr = bs[ph, 0, SERIES_TERMS - 1]
-        sc = bs[ph, 1, SERIES_TERMS - 1]
-        for q in range(SERIES_TERMS - 2, -1, -1):
-            sr = sr * delta + bs[ph, 0, q]
-            sc = sc * delta + bs[ph, 1, q]
-        return rho_i * sr, c_i * sc
+    if near_series_valid(delta, ika, p_i, pmin):
+        return near_series(delta, rho_i, c_i, bs, ph)
     return eos_density_sound(p, rho0, c0, k, inv_gamma, pref)
+
+
+@njit(cache=True, inline="always")
+def near_series_valid(delta, ika, p_i, pmin):
+    """Whether near_series holds for delta = (p - p_i) ika (eos_density_sound_near:
+    within the series' range, and p_i not on the cavitation floor)."""
+    return abs(delta) < SERIES_DELTA and ika > 0.0 and p_i > pmin
+
+
+@njit(cache=True, inline="always")
+def near_series(delta, rho_i, c_i, bs, ph):
+    """(rho_i (1 + delta)^(1/gamma), c_i (1 + delta)^((gamma-1)/(2 gamma))) from
+    the binomial series of phase ph (eos_density_sound_near; branch-free, so
+    that the flux loop's vector path, fluxes._vector_block, shares it)."""
+    sr = bs[ph, 0, SERIES_TERMS - 1]
+    sc = bs[ph, 1, SERIES_TERMS - 1]
+    for q in range(SERIES_TERMS - 2, -1, -1):
+        sr = sr * delta + bs[ph, 0, q]
+        sc = sc * delta + bs[ph, 1, q]
+    return rho_i * sr, c_i * sc
 
 
 @njit(cache=True)

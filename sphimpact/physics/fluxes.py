@@ -43,8 +43,8 @@ from numba import njit
 from sphimpact.jit import variant
 
 from sphimpact.physics.eos import (RHO0, C0, GAMMA, PBG, PMIN, PREF, DLIM, MRAT, WAPP, WFO,
-                                   SERIES_DELTA, SERIES_TERMS, density_sound_constants,
-                                   eos_density_sound, eos_density_sound_near)
+                                   density_sound_constants, eos_density_sound,
+                                   eos_density_sound_near, near_series, near_series_valid)
 from sphimpact.physics.muscl import MINMOD, VANLEER, limited_states
 from sphimpact.physics.walls import ghost_slopes
 from sphimpact.physics.riemann import (acoustic_contact, acoustic_sample_lim, acoustic_star_lim,
@@ -53,6 +53,13 @@ from sphimpact.physics.riemann import (acoustic_contact, acoustic_sample_lim, ac
 ACOUSTIC, EXACT = 0, 1
 RIEMANN_SOLVERS = {"acoustic": ACOUSTIC, "exact": EXACT}
 BLOCK = 64  # pairs per block of the same-phase loop (its work arrays stay in L1)
+
+
+@njit(cache=True, inline="always")
+def beyond_mass_ratio(mr, mi, mj):
+    """[mass_ratio_limit] The masses m = rho omega of a same-phase pair differ by
+    more than the phase's limit mr (inf: none)."""
+    return mr < np.inf and (mi * mr < mj or mj * mr < mi)
 
 
 @njit(cache=True, inline="always")
@@ -76,22 +83,21 @@ def vector_rows(dtag):
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _vector_block(kb, nb, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad,
-                  kk, bs, rows, dm, domega, dq, opts, dtag):
+                  kk, bs, rows, dm, domega, dq, limiter, dtag):
     """The vector path of same_phase_loop (MUSCL, acoustic solver) over the nb pairs
     from kb: True when the block is done (fluxes scattered into dm, domega,
     dq), False, with nothing written but the work rows, when the general path
     must compute it (see there). The loops over q call the general path's own
-    limited_states and acoustic_contact (inlined: no call remains) and write
-    out eos_density_sound_near's series and acoustic_sample_lim's sample with
-    selects, the same operations in the same order.
+    limited_states, eos.near_series and acoustic_contact (inlined: no call
+    remains) and write out acoustic_sample_lim's sample with selects, the same
+    operations in the same order.
 
-    ``rows``: the block's work arrays (vector_rows); ``opts``: (limiter, the
-    EOS series' terms and range), the loop's constants. Inlined into the loop
-    by numba's IR inliner, so that the constants fold and nothing is called
-    per block (hence the two tuples: a call of 30 arguments or more is
-    compiled by Python as one *args call, which the inliner refuses)."""
+    ``rows``: the block's work arrays (vector_rows); ``limiter``: the loop's
+    constant. Inlined into the loop by numba's IR inliner, so that the
+    constant folds and nothing is called per block (hence the tuple of rows:
+    a call of 30 arguments or more is compiled by Python as one *args call,
+    which the inliner refuses)."""
     xi, xj, si_, sj_, xl, xr, vrho, vc, vsw, vvm, vfm, vfq = rows
-    limiter, nterms, sdelta = opts
     d = dtag.ndim
     nv = 1 + d
     ph = phasee[pi[kb]]
@@ -102,9 +108,7 @@ def _vector_block(kb, nb, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, pha
         k = kb + q
         i = pi[k]
         j = pj[k]
-        if phasee[i] != ph or (mr < np.inf and (rhoe[i] * omegae[i] * mr < rhoe[j] * omegae[j]
-                                                or rhoe[j] * omegae[j] * mr
-                                                < rhoe[i] * omegae[i])):
+        if phasee[i] != ph or beyond_mass_ratio(mr, rhoe[i] * omegae[i], rhoe[j] * omegae[j]):
             same = False
         r = rr[k]
         xi[0, q] = pe[i]
@@ -144,7 +148,7 @@ def _vector_block(kb, nb, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, pha
         for q in range(nb):
             xl[v, q], xr[v, q] = limited_states(xi[v, q], xj[v, q], si_[v, q], sj_[v, q],
                                                 vsw[3, q], limiter)
-    # eos_density_sound_near of both sides, its series (the power counted in nbad)
+    # eos_density_sound_near of both sides: its series (the power counted in nbad)
     pref = eos[ph, PREF]
     pmin = eos[ph, PMIN]
     kp = kk[ph]
@@ -158,22 +162,10 @@ def _vector_block(kb, nb, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, pha
         ikb = kai * inv
         dl = (xl[0, q] - p_i) * ika
         dr = (xr[0, q] - p_j) * ikb
-        good = (abs(dl) < sdelta and ika > 0.0 and p_i > pmin
-                and abs(dr) < sdelta and ikb > 0.0 and p_j > pmin)
+        good = near_series_valid(dl, ika, p_i, pmin) and near_series_valid(dr, ikb, p_j, pmin)
         nbad += 0 if good else 1
-        sl = bs[ph, 0, nterms - 1]
-        cl = bs[ph, 1, nterms - 1]
-        sr = sl
-        cr = cl
-        for t in range(nterms - 2, -1, -1):
-            sl = sl * dl + bs[ph, 0, t]
-            cl = cl * dl + bs[ph, 1, t]
-            sr = sr * dr + bs[ph, 0, t]
-            cr = cr * dr + bs[ph, 1, t]
-        vrho[2, q] = vrho[0, q] * sl
-        vc[2, q] = vc[0, q] * cl
-        vrho[3, q] = vrho[1, q] * sr
-        vc[3, q] = vc[1, q] * cr
+        vrho[2, q], vc[2, q] = near_series(dl, vrho[0, q], vc[0, q], bs, ph)
+        vrho[3, q], vc[3, q] = near_series(dr, vrho[1, q], vc[1, q], bs, ph)
     if nbad > 0:
         return False
     # ---- Riemann problems (acoustic_sample_lim) and fluxes (vector) ----
@@ -273,8 +265,6 @@ def same_phase_loop(muscl: bool, limiter: int, riemann: int, hydrostatic: bool,
 
     ``vector = False`` compiles the general path alone (the tests' reference)."""
     fast = vector and muscl and riemann == ACOUSTIC
-    nterms = SERIES_TERMS
-    sdelta = SERIES_DELTA
 
     def loop(k0, k1, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce, v0e, phasee, eos, grad,
              gvec, dm, domega, dq, dtag):
@@ -292,7 +282,6 @@ def same_phase_loop(muscl: bool, limiter: int, riemann: int, hydrostatic: bool,
         uE = np.empty(d)
         vm = np.empty(d)
         rows = vector_rows(dtag)      # [vector path] the block's rows
-        opts = (limiter, nterms, sdelta)
         kk, ig, bs = density_sound_constants(eos)   # per-phase EOS constants
         for kb in range(k0, k1, BLOCK):
             ke = min(kb + BLOCK, k1)
@@ -300,7 +289,7 @@ def same_phase_loop(muscl: bool, limiter: int, riemann: int, hydrostatic: bool,
                 # [vector path] the block at once, where it can (see above)
                 if _vector_block(kb, ke - kb, pi, pj, rr, ee, av, omegae, rhoe, ue, pe, ce,
                                  v0e, phasee, eos, grad, kk, bs, rows, dm, domega, dq,
-                                 opts, dtag):
+                                 limiter, dtag):
                     continue
             # ---- pass 1: the states of the block's pairs ----
             for k in range(kb, ke):
@@ -378,8 +367,7 @@ def same_phase_loop(muscl: bool, limiter: int, riemann: int, hydrostatic: bool,
                     s += vm[a] * ee[a, k]
                 ph = phasee[i]
                 mr = eos[ph, MRAT]
-                if mr < np.inf and (rhoe[i] * omegae[i] * mr < rhoe[j] * omegae[j]
-                                    or rhoe[j] * omegae[j] * mr < rhoe[i] * omegae[i]):
+                if beyond_mass_ratio(mr, rhoe[i] * omegae[i], rhoe[j] * omegae[j]):
                     # [mass_ratio_limit] masses more unequal than the phase's limit (inf:
                     # none) exchange none: the interface moves with the contact, as a
                     # two-phase pair's (contact_loop; METHOD §2.8)

@@ -55,7 +55,7 @@ def limited_states(phi_i, phi_j, s_i, s_j, r, limiter):
 
 #: Below this product of the two sides' denominators van_leer_pair divides
 #: twice (the shared division's product would lose range: ~1e-154 per side).
-PAIR_TINY = 1e-290
+_PAIR_TINY = 1e-290
 
 
 @njit(cache=True, inline="always")
@@ -71,7 +71,7 @@ def van_leer_pair(a, b, dphi):
     qa = a + dphi if ad > 0.0 else 1.0
     qb = b + dphi if bd > 0.0 else 1.0
     qq = qa * qb
-    if abs(qq) > PAIR_TINY:
+    if abs(qq) > _PAIR_TINY:
         x = 1.0 / qq
         return na * qb * x, nb * qa * x
     return na / qa, nb / qb

@@ -18,9 +18,8 @@ import pytest
 
 from sphimpact.jit import dim_tag
 from sphimpact.physics import fluxes as F
-from sphimpact.physics.eos import (C0, GAMMA, PREF, RHO0, SERIES_DELTA, SERIES_TERMS,
-                                   density_sound_constants, eos_density, eos_pressure,
-                                   eos_sound_speed, phase_table)
+from sphimpact.physics.eos import (C0, GAMMA, PREF, RHO0, density_sound_constants, eos_density,
+                                   eos_pressure, eos_sound_speed, phase_table)
 from sphimpact.physics.muscl import MINMOD, VANLEER
 
 P0 = 1.0e5
@@ -128,7 +127,7 @@ def _block(s, kb, limiter=VANLEER):
         np.int64(kb), np.int64(nb), s["pi"], s["pj"], s["rr"], s["ee"], s["av"], s["omega"],
         s["rho"], s["u"], s["p"], s["c"], s["v0"], s["phase"], TABLE, s["grad"], kk, bs,
         F.vector_rows(dim_tag(D)), dm, domega, dq,
-        (limiter, SERIES_TERMS, SERIES_DELTA), dim_tag(D))
+        limiter, dim_tag(D))
     return ok, (dm, domega, dq)
 
 

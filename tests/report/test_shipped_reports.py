@@ -11,7 +11,7 @@ import pytest
 
 REPORTS = Path(__file__).resolve().parents[2] / "reports"
 PAGES = sorted(REPORTS.glob("*/index.html"))
-# an absolute POSIX path in text: /home/..., /work/..., /tmp/... (not a URL's //host/...)
+# an absolute POSIX path under a usual top-level directory (not a URL's //host/...)
 ABSOLUTE = re.compile(r"(?<![\w:/.])/(?:home|work|tmp|root|mnt|Users|var|opt|srv)/")
 
 
