@@ -184,10 +184,6 @@ def relax_jumps(x, omega, eta, lo, hi, renormalised=True, tol=1e-6, max_iter=500
     the same in the run). Returns (x, residual max |h Gamma| over the moved
     particles and their neighbours, largest displacement in units of the
     particle's spacing)."""
-    import itertools
-
-    from scipy.spatial import cKDTree
-
     from sphimpact.physics.kernels import SUPPORT, kernel_dwdr_pairs
     from sphimpact.physics.renormalisation import DET_MIN
     x = np.array(x, dtype=float)
@@ -196,52 +192,35 @@ def relax_jumps(x, omega, eta, lo, hi, renormalised=True, tol=1e-6, max_iter=500
     reach = SUPPORT * float(h.max())
     spacing = omega ** (1.0 / d)
 
-    def pairs(x, who, radius, supports=1.0):
-        """(i, source of j, x_j - x_i, grad factor f: grad_i W_ij = f (x_j - x_i))
-        for i in ``who`` and j over the particles and their mirror images with
-        r_ij < supports * 2 h_ij."""
-        # mirror images through every face within reach, and through every
-        # combination of such faces (corner and edge images, as physics/walls.py)
-        xs, src = [x], [np.arange(n)]
-        for faces in itertools.product(*[(None, lo[a], hi[a]) for a in range(d)]):
-            if all(f is None for f in faces):
-                continue
-            near = np.ones(n, bool)
-            for a, f in enumerate(faces):
-                if f is not None:
-                    near &= np.abs(x[a] - f) < reach
-            sel = np.flatnonzero(near)
-            xi = x[:, sel].copy()
-            for a, f in enumerate(faces):
-                if f is not None:
-                    xi[a] = 2.0 * f - xi[a]
-            xs.append(xi)
-            src.append(sel)
-        xa, sa = np.hstack(xs), np.concatenate(src)
-        q = cKDTree(xa.T).query_ball_point(x[:, who].T, radius)
-        i = np.repeat(who, [len(v) for v in q])
-        k = np.concatenate(q).astype(np.int64)
+    # the volume classes (a graded lattice has one per spacing): class_pairs
+    # queries each with its pairs' radius
+    vol, cls = np.unique(omega, return_inverse=True)
+    h_cls = eta * vol ** (1.0 / d)
+
+    def pairs(x, who):
+        """(i, source of j, x_j - x_i, grad factor f: grad_i W_ij = f (x_j - x_i))"""
+        xa, sa = mirror_images(x, lo, hi, reach)
+        i, k = class_pairs(x, who, xa, cls[sa], h_cls)
         dv = xa[:, k] - x[:, i]
         r = np.sqrt((dv ** 2).sum(0))
         j = sa[k]
         hij = 0.5 * (h[i] + h[j])
-        ok = (r > 0.0) & (r < supports * SUPPORT * hij)
+        ok = (r > 0.0) & (r < SUPPORT * hij)
         i, j, dv, r, hij = i[ok], j[ok], dv[:, ok], r[ok], hij[ok]
         return i, j, dv, kernel_dwdr_pairs(r, hij, d) / r
 
     # the particles near a jump: one of another volume within `layers` supports
-    i, j, dv, _ = pairs(x, np.arange(n), layers * reach, layers)
-    other = np.abs(omega[j] / omega[i] - 1.0) > 1e-9
-    mov = np.unique(i[other])
+    xa, sa = mirror_images(x, lo, hi, reach)
+    mov = near_other_class(x, xa, cls[sa], cls, vol, h_cls, layers)
     if len(mov) == 0:
         return x, 0.0, 0.0
     # their neighbours (whose Gamma changes as they move), and theirs (B)
-    ring = np.unique(np.concatenate([mov, pairs(x, mov, reach)[1]]))
-    ring2 = np.unique(np.concatenate([ring, pairs(x, ring, reach)[1]]))
+    ring = np.unique(np.concatenate([mov, pairs(x, mov)[1]]))
+    ring2 = np.unique(np.concatenate([ring, pairs(x, ring)[1]]))
     x0 = x.copy()
     best, res = x.copy(), np.inf
     for _ in range(max_iter):
-        i, j, dv, f = pairs(x, ring2 if renormalised else ring, reach)
+        i, j, dv, f = pairs(x, ring2 if renormalised else ring)
         if renormalised:
             mm = np.zeros((n, d, d))
             for a in range(d):
@@ -269,6 +248,92 @@ def relax_jumps(x, omega, eta, lo, hi, renormalised=True, tol=1e-6, max_iter=500
     x = best
     shift = float(np.max(np.sqrt(((x - x0) ** 2).sum(0)) / spacing))
     return x, res, shift
+
+
+def mirror_images(x, lo, hi, reach):
+    """The particles x (d, n) and their mirror images through every face of
+    [lo, hi] within ``reach``, and through every combination of such faces
+    (corner and edge images, as physics/walls.py): (positions, source index)."""
+    import itertools
+    d, n = x.shape
+    xs, src = [x], [np.arange(n)]
+    for faces in itertools.product(*[(None, lo[a], hi[a]) for a in range(d)]):
+        if all(f is None for f in faces):
+            continue
+        near = np.ones(n, bool)
+        for a, f in enumerate(faces):
+            if f is not None:
+                near &= np.abs(x[a] - f) < reach
+        sel = np.flatnonzero(near)
+        xi = x[:, sel].copy()
+        for a, f in enumerate(faces):
+            if f is not None:
+                xi[a] = 2.0 * f - xi[a]
+        xs.append(xi)
+        src.append(sel)
+    return np.hstack(xs), np.concatenate(src)
+
+
+def class_pairs(x, who, xa, ca, h_cls, supports=1.0):
+    """Candidate pairs (i, k) of the particles ``who`` (ascending) of x with
+    the points xa (images, of volume class ca; a particle's class is
+    ca[:n]), every pair with |xa_k - x_i| <= supports * 2 h_ij (h_ij the mean
+    of the two classes' h_cls) and some beyond by a margin of 1e-9 (the exact
+    test is the caller's): ordered by i, then k, the order of one search over
+    all points, so the sums over them do not depend on the class loop. Each
+    class's tree is queried with its pair radius, not with the largest h's
+    (at an 8:1 grading that gave a fine particle ~10^4 candidates and a
+    78,765-particle lattice tens of GB)."""
+    from scipy.spatial import cKDTree
+
+    from sphimpact.physics.kernels import SUPPORT
+    n = x.shape[1]
+    cls = ca[:n]
+    ii, kk = [], []
+    for b in range(len(h_cls)):
+        kb = np.flatnonzero(ca == b)
+        if not len(kb):
+            continue
+        tree = cKDTree(xa[:, kb].T)
+        for a in range(len(h_cls)):
+            wa = who[cls[who] == a]
+            if not len(wa):
+                continue
+            rad = supports * SUPPORT * 0.5 * (h_cls[a] + h_cls[b]) * (1.0 + 1e-9)
+            q = tree.query_ball_point(x[:, wa].T, rad)
+            ii.append(np.repeat(wa, [len(v) for v in q]))
+            kk.append(kb[np.concatenate(q).astype(np.int64)])
+    i = np.concatenate(ii) if ii else np.zeros(0, np.int64)
+    k = np.concatenate(kk) if kk else np.zeros(0, np.int64)
+    order = np.lexsort((k, i))
+    return i[order], k[order]
+
+
+def near_other_class(x, xa, ca, cls, vol, h_cls, layers):
+    """The particles of x with a point of xa (images, classes ca) of another
+    volume (relative difference > 1e-9) at 0 < r < layers * 2 h_ij: the
+    nearest such point of each class, found by the class's tree."""
+    from scipy.spatial import cKDTree
+
+    from sphimpact.physics.kernels import SUPPORT
+    n = x.shape[1]
+    near = np.zeros(n, bool)
+    for b in range(len(vol)):
+        kb = np.flatnonzero(ca == b)
+        if not len(kb):
+            continue
+        tree = cKDTree(xa[:, kb].T)
+        for a in range(len(vol)):
+            if abs(vol[b] / vol[a] - 1.0) <= 1e-9:
+                continue
+            wa = np.flatnonzero(cls == a)
+            lim = layers * SUPPORT * (0.5 * (h_cls[a] + h_cls[b]))
+            dist, q = tree.query(x[:, wa].T, k=1, distance_upper_bound=lim * (1.0 + 1e-9))
+            hit = np.isfinite(dist)
+            k = kb[q[hit]]
+            r = np.sqrt(((xa[:, k] - x[:, wa[hit]]) ** 2).sum(0))
+            near[wa[hit][(r > 0.0) & (r < lim)]] = True
+    return np.flatnonzero(near)
 
 
 def hydrostatic_pressure(z, phase, table, grav, top, p_top):

@@ -13,7 +13,9 @@ What is checked, against independent references:
   no less accurate than the uniform coarse run, in both jump directions, and
   mass and momentum are conserved to round-off;
 * the packing of the jumps (cases/setup.relax_jumps) brings the residual
-  force of a uniform pressure down by the factors stated in METHOD §2.8;
+  force of a uniform pressure down by the factors stated in METHOD §2.8; its
+  pair search by volume class (each class's tree at its own radius) finds
+  exactly the pairs, in the order, of a brute-force search over all images;
 * the scene layer: cost and time-step estimates use the finest spacing,
   Froude scaling scales the boxes as lengths, TOML round trip.
 """
@@ -24,7 +26,8 @@ import math
 import numpy as np
 import pytest
 
-from sphimpact.cases.setup import graded_lattice, lattice, relax_jumps
+from sphimpact.cases.setup import (class_pairs, graded_lattice, lattice, mirror_images,
+                                   near_other_class, relax_jumps)
 from sphimpact.config.estimate import estimate
 from sphimpact.config.refine import graded_count
 from sphimpact.config.scene import load_scene
@@ -81,6 +84,40 @@ def test_graded_lattice_without_boxes_is_the_lattice():
 def _residual(x, omega, lo, hi):
     """max h |Gamma| over the particles near the jumps (relax_jumps with no step)."""
     return relax_jumps(x, omega, 1.5, lo, hi, max_iter=1)[1]
+
+
+def test_packing_pair_search_is_the_brute_force_one():
+    """class_pairs and near_other_class (one tree per volume class, queried
+    at that class pair's radius) against all image pairs at once, on three
+    nested 2:1 levels (8:1 overall) with jittered positions (no lattice
+    ties at the radius): the same pairs, in the same order (i, then image),
+    so the packing's sums are those of a single search."""
+    lo, hi = (0.0, 0.0), (5.0, 5.0)        # larger than the boxes + 6 coarse supports
+    x, omega = graded_lattice(lo, hi, 0.2, [((0.0, 0.0), (0.6, 0.6), 8), ((0.0, 0.0), (0.8, 0.8), 4),
+                                             ((0.0, 0.0), (1.2, 1.0), 2)])
+    rng = np.random.default_rng(3)
+    x = x + 0.05 * np.sqrt(omega) * rng.standard_normal(x.shape)
+    eta, d, n = 1.5, 2, x.shape[1]
+    h = eta * omega ** (1.0 / d)
+    vol, cls = np.unique(omega, return_inverse=True)
+    assert len(vol) == 4
+    h_cls = eta * vol ** (1.0 / d)
+    reach = 2.0 * h.max()
+    xa, sa = mirror_images(x, lo, hi, reach)
+    r = np.sqrt(((xa[:, None, :] - x[:, :, None]) ** 2).sum(0))      # (n, images)
+    hij = 0.5 * (h[:, None] + h[sa][None, :])
+    for supports in (1.0, 6.0):
+        who = np.flatnonzero(rng.random(n) < 0.5)
+        i, k = class_pairs(x, who, xa, cls[sa], h_cls, supports)
+        keep = (r[i, k] > 0.0) & (r[i, k] < supports * 2.0 * hij[i, k])
+        ib, kb = np.nonzero((r[who] > 0.0) & (r[who] < supports * 2.0 * hij[who]))
+        assert np.array_equal(i[keep], who[ib]) and np.array_equal(k[keep], kb)
+        # beyond the exact radius only by the margin
+        assert np.all(r[i, k] <= supports * 2.0 * hij[i, k] * (1.0 + 1e-8))
+    other = np.abs(omega[sa][None, :] / omega[:, None] - 1.0) > 1e-9
+    want = np.flatnonzero(np.any(other & (r > 0.0) & (r < 6.0 * 2.0 * hij), axis=1))
+    got = near_other_class(x, xa, cls[sa], cls, vol, h_cls, 6.0)
+    assert 0 < len(got) < n and np.array_equal(got, want)
 
 
 @pytest.mark.parametrize("lo, hi, dx, box, before, after", [
