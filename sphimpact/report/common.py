@@ -247,14 +247,30 @@ def _case_title(r0, name=None) -> str:
             + (f" 1:{r0.ratio:g}" if r0.law != "none" else "") + ")")
 
 
+#: the keys of a run's [refine] boxes (its resolution, with numerics.dx)
+_BOX_KEYS = re.compile(r"refine\.(dx|[xyz]_lo|[xyz]_hi)$")
+
+
+def resolution(run) -> float:
+    """A run's resolution: its finest spacing, numerics.dx on a uniform lattice,
+    the finest [refine] box's on a graded one (docs/METHOD.md §2.8)."""
+    from sphimpact.config.refine import finest_spacing
+    return float(finest_spacing(run.scene.data))
+
+
 def _convergence_groups(runs):
-    """Groups of runs that differ only by dx (at least two), coarsest first."""
+    """Groups of runs that differ only by their resolution (at least two),
+    coarsest first: by numerics.dx on uniform lattices; on graded lattices of
+    one base numerics.dx by their [refine] boxes, the resolution being the
+    finest box's spacing (uniform and graded runs are not mixed)."""
     groups = {}
     for r in runs:
-        key = (str(r.row["base_case"]), r.law, r.physics(), r.numerics())
+        graded = bool(r.scene.data.get("refine", {}).get("dx"))
+        phys = tuple(kv for kv in r.physics() if not _BOX_KEYS.match(kv[0]))
+        key = (str(r.row["base_case"]), r.law, phys, r.numerics(), r.dx if graded else None)
         groups.setdefault(key, []).append(r)
     out = []
     for key, grp in groups.items():
-        if len({r.dx for r in grp}) >= 2:
-            out.append(sorted(grp, key=lambda r: -r.dx))
+        if len({resolution(r) for r in grp}) >= 2:
+            out.append(sorted(grp, key=lambda r: -resolution(r)))
     return sorted(out, key=_first_pos)

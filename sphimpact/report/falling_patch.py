@@ -38,7 +38,7 @@ from sphimpact.report.cost import section_cost_finest
 from sphimpact.report.common import (LAW_LABEL, LAW_ORDER, _axis_name, _case_title, _cmap,
                                      _convergence_groups, _esc, _Figures, _first_pos, _fmt,
                                      _full_scale, _html_table, _pct, _slug, _variant_key,
-                                     _variant_title)
+                                     _variant_title, resolution)
 
 #: Filling ratio below which a void cavity is flagged (Section "Filling ratio").
 FILLING_THRESHOLD = 0.8
@@ -564,28 +564,38 @@ def section_filling(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
 def section_convergence(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
     """docs/METHOD.md §8.2: 'at dx = 0.1 m the peak is not converged (paper: 10 ->
     2.5 cm still moving); convergence must be shown, not assumed' — the
-    bottom-centre peak and its time against dx for runs that differ only by dx."""
+    bottom-centre peak, its impulse and rise time against the resolution for
+    runs that differ only by it (numerics.dx, or on graded lattices the
+    finest [refine] box's spacing: common.resolution)."""
+    from sphimpact.workflow.analysis import pulse_impulse
     groups = _convergence_groups(runs)
     if not groups:
         return None
-    out = ["<p>Runs that differ only by the particle spacing dx (full-scale dx = "
+    out = ["<p>Runs that differ only by their resolution: the particle spacing dx, or on a "
+           "graded lattice the spacing of its finest refinement box (full-scale dx = "
            "dx<sub>ms</sub>&lambda; for model-scale runs). Left: bottom-centre gauge pressure "
-           "around the impact at full scale; middle and right: the maximum gauge pressure and "
-           "its time against dx. No reference value exists: the change between successive "
-           "resolutions is what the sweep shows.</p>"]
+           "around the impact at full scale; then the maximum gauge pressure, the impulse "
+           "(&int; (p &minus; p<sub>0</sub>) dt over the pulse, above a quarter of its peak) "
+           "and the rise time (first 10 % of the peak) against dx. No reference value exists: "
+           "the change between successive resolutions is what the sweep shows.</p>"]
     rows = []
     notes = []
     for gi, grp in enumerate(groups):
         r0 = grp[0]
         data = [_patch(sweep, runs, r) for r in grp]
+        for d in data:
+            d["impulse"] = pulse_impulse(d["t"], d["gauge"], 0.0)
         finest = data[-1]
-        fig = figs.figure(10.0, 3.6)
-        tx, px, qx = fig.subplots(1, 3, width_ratios=[1.5, 1.0, 1.0])
+        graded = bool(r0.scene.data.get("refine", {}).get("dx"))
+        what = "finest dx" if graded else "dx"
+        fig = figs.figure(13.0, 3.6)
+        tx, px, ix, qx = fig.subplots(1, 4, width_ratios=[1.5, 1.0, 1.0, 1.0])
         cmap = _cmap(len(grp))
         t_ff = data[0]["t_ff"]
         t_max = min(float(d["t"][-1]) for d in data)
+        dx_fs = np.array([resolution(r) * r.ratio for r in grp])
         for k, (r, d) in enumerate(zip(grp, data)):
-            tx.plot(d["t"], d["gauge"], color=cmap[k], lw=1.1, label=f"dx = {r.dx * r.ratio:g} m")
+            tx.plot(d["t"], d["gauge"], color=cmap[k], lw=1.1, label=f"{what} = {dx_fs[k]:g} m")
         lo, hi = (max(0.0, t_ff - 0.1), min(t_max, t_ff + 0.15)) if t_max > t_ff - 0.1 \
             else (0.0, t_max)
         tx.set_xlim(lo, hi)
@@ -594,62 +604,85 @@ def section_convergence(sweep: Sweep, runs: list, figs: _Figures) -> str | None:
         tx.set_xlabel("full-scale time [s]")
         tx.set_ylabel(r"gauge pressure $p - p_0$  [Pa]")
         tx.legend(fontsize=7)
-        dx_fs = np.array([r.dx * r.ratio for r in grp])
         peaks = np.array([d["peak"] for d in data])
-        tpk = np.array([d["t_peak"] for d in data])
+        imps = np.array([d["impulse"] for d in data])
+        rises = np.array([d["rise"] for d in data])
         px.plot(dx_fs, peaks, "o-", color="C0")
-        qx.plot(dx_fs, tpk, "s-", color="C1")
+        ix.plot(dx_fs, imps, "D-", color="C2")
+        qx.plot(dx_fs, rises, "s-", color="C1")
         if t_ff <= t_max:
             qx.axhline(t_ff, color="k", ls=":", lw=0.9, label="free-fall touch-down")
             qx.legend(fontsize=7)
         px.set_ylabel("peak gauge pressure [Pa]")
-        qx.set_ylabel("time of peak [s]")
-        for a in (px, qx):
+        ix.set_ylabel("impulse [Pa s]")
+        qx.set_ylabel("rise time [s]")
+        for a in (px, ix, qx):
             a.set_xscale("log")
             a.set_xticks(dx_fs, [f"{v:g}" for v in dx_fs])
             a.minorticks_off()
-            a.set_xlabel("full-scale dx  [m]")
+            a.set_xlabel(f"full-scale {what}  [m]")
             a.invert_xaxis()
-        for a in (tx, px, qx):
+        for a in (tx, px, ix, qx):
             a.grid(True, which="both", alpha=0.3)
-        title = _case_title(r0)
-        fig.suptitle(f"Convergence of the bottom-centre peak: {title}", fontsize=10)
+        title = _case_title(r0) + (f", graded lattice on dx = {r0.dx * r0.ratio:g} m" if graded
+                                   else "")
+        fig.suptitle(f"Convergence of the bottom-centre pulse: {title}", fontsize=10)
         for k, (r, d) in enumerate(zip(grp, data)):
+            prev = data[k - 1] if k else None
             rows.append({"group": gi + 1, "base_case": str(r.row["base_case"]), "law": r.law,
                          "case": r.name, "dx_m": r.dx, "dx_fs_m": dx_fs[k],
-                         "n_particles": r.row.get("n_particles"), "peak_fs_Pa": d["peak"],
+                         "graded": graded,
+                         "n_particles": r.row.get("n_particles"),
+                         "n_steps": r.row.get("n_steps"),
+                         "wall_time_s": r.row.get("wall_time_s"),
+                         "peak_fs_Pa": d["peak"],
                          "t_peak_fs_s": d["t_peak"], "rise_time_fs_s": d["rise"],
-                         "pulse_width_fs_s": d["width"],
-                         "peak_change_vs_coarser": (d["peak"] / data[k - 1]["peak"] - 1.0
-                                                    if k else math.nan),
+                         "pulse_width_fs_s": d["width"], "impulse_fs_Pa_s": d["impulse"],
+                         "peak_change_vs_coarser": (d["peak"] / prev["peak"] - 1.0
+                                                    if prev else math.nan),
+                         "impulse_change_vs_coarser": (d["impulse"] / prev["impulse"] - 1.0
+                                                       if prev else math.nan),
+                         # the rise time's shift in units of the finer run's pulse width
+                         "rise_change_vs_coarser_widths": ((d["rise"] - prev["rise"]) / d["width"]
+                                                           if prev else math.nan),
                          "peak_vs_finest": d["peak"] / finest["peak"] - 1.0,
                          "t_end_fs_s": float(d["t"][-1])})
         out.append(figs.save_fig(fig, f"patch_convergence_{gi + 1}",
-                                 f"convergence of the peak {title}",
-                                 f"{_esc(title)}: bottom-centre gauge pressure (Pa) per dx around "
-                                 "the impact, its maximum and the time of the maximum against "
-                                 "the full-scale dx (m, finer to the right)."))
+                                 f"convergence of the pulse {title}",
+                                 f"{_esc(title)}: bottom-centre gauge pressure (Pa) per "
+                                 f"resolution around the impact, its maximum, impulse and rise "
+                                 f"time against the full-scale {what} (m, finer to the right)."))
         change = peaks[-1] / peaks[-2] - 1.0
+        ichange = imps[-1] / imps[-2] - 1.0
         verdict = ("within" if abs(change) <= PATCH_CONVERGED else "<b>not</b> within")
-        notes.append(f"<li>{_esc(title)}: from dx = {dx_fs[-2]:g} m to {dx_fs[-1]:g} m the peak "
-                     f"changes by {_pct(change)} ({verdict} {100 * PATCH_CONVERGED:g} %), "
-                     f"its time by {tpk[-1] - tpk[-2]:+.3g} s.</li>")
+        notes.append(f"<li>{_esc(title)}: from {what} = {dx_fs[-2]:g} m to {dx_fs[-1]:g} m the "
+                     f"peak changes by {_pct(change)} ({verdict} {100 * PATCH_CONVERGED:g} %), "
+                     f"the impulse by {_pct(ichange)}, the rise time by "
+                     f"{1e3 * (rises[-1] - rises[-2]):+.3g} ms "
+                     f"({(rises[-1] - rises[-2]) / data[-1]['width']:+.2f} pulse widths), "
+                     f"the time of the peak by {data[-1]['t_peak'] - data[-2]['t_peak']:+.3g} s.</li>")
     table = pd.DataFrame(rows)
     rel = figs.save_csv(table, "patch_convergence")
     out.append("<ul>" + "".join(notes) + "</ul>")
-    out.append(f'<p>Peak against dx (<a href="{_esc(rel)}">patch_convergence.csv</a>):</p>')
-    out.append(_html_table(table, {"case": "case", "law": "law", "dx_fs_m": "dx full scale [m]",
+    out.append(f'<p>Peak, impulse and rise time against the resolution '
+               f'(<a href="{_esc(rel)}">patch_convergence.csv</a>):</p>')
+    out.append(_html_table(table, {"case": "case", "law": "law",
+                                   "dx_fs_m": "dx (finest) full scale [m]",
                                    "n_particles": "particles",
                                    "peak_fs_Pa": "peak p\u2212p\u2080 [Pa]",
                                    "t_peak_fs_s": "t peak [s]",
+                                   "impulse_fs_Pa_s": "impulse [Pa s]",
+                                   "rise_time_fs_s": "rise time [s]",
                                    "pulse_width_fs_s": "pulse width [s]",
-                                   "peak_change_vs_coarser": "change vs coarser dx",
-                                   "peak_vs_finest": "vs finest dx"},
+                                   "peak_change_vs_coarser": "peak vs coarser",
+                                   "impulse_change_vs_coarser": "impulse vs coarser",
+                                   "peak_vs_finest": "peak vs finest"},
                            {"law": lambda v: LAW_LABEL.get(str(v), str(v)),
-                            "peak_fs_Pa": _pa,
-                            "peak_change_vs_coarser": _pct, "peak_vs_finest": _pct}))
+                            "peak_fs_Pa": _pa, "impulse_fs_Pa_s": lambda v: _fmt(v, 4),
+                            "rise_time_fs_s": lambda v: _fmt(v, 4),
+                            "peak_change_vs_coarser": _pct, "impulse_change_vs_coarser": _pct,
+                            "peak_vs_finest": _pct}))
     return "\n".join(out)
-
 
 
 def section_fields(sweep: Sweep, runs: list, figs: _Figures) -> str | None:

@@ -40,3 +40,27 @@ def test_dissipation_limiter_is_numerics():
     c = _run("c", "gas_pocket_2d", 0.25, {"phases.liquid.p_cavitation": 2339.0})
     assert a.physics() == b.physics() and a.numerics() != b.numerics()
     assert a.physics() != c.physics()                      # a cavitation floor is physics
+
+
+def _box(dxs, x_hi, y_hi):
+    n = len(dxs)
+    return {"refine.dx": list(dxs), "refine.x_lo": [0.0] * n, "refine.x_hi": list(x_hi),
+            "refine.y_lo": [0.0] * n, "refine.y_hi": list(y_hi)}
+
+
+def test_graded_lattices_form_a_series_by_their_finest_box():
+    """Graded runs of one base dx that differ by their [refine] boxes are one
+    series, ordered by the finest box's spacing (campaigns/table2_refined.toml);
+    a uniform run of the same finest spacing, or a graded run on another base
+    dx, is not in it; another setting of the boxes' packing is physics."""
+    runs = [_run("f0.05", "falling_patch_2d", 0.1, _box([0.05], [5.5], [1.7])),
+            _run("f0.0125", "falling_patch_2d", 0.1,
+                 _box([0.0125, 0.025, 0.05], [5.5, 6.0, 6.5], [1.7, 2.0, 2.3])),
+            _run("f0.025", "falling_patch_2d", 0.1, _box([0.025, 0.05], [5.5, 6.0], [1.7, 2.0])),
+            _run("u0.05", "falling_patch_2d", 0.05, {}),
+            _run("u0.1", "falling_patch_2d", 0.1, {}),
+            _run("b0.25_f0.0625", "falling_patch_2d", 0.25, _box([0.0625], [5.5], [1.75])),
+            _run("np_f0.025", "falling_patch_2d", 0.1,
+                 {**_box([0.025, 0.05], [5.5, 6.0], [1.7, 2.0]), "refine.packing": False})]
+    groups = sorted([r.name for r in g] for g in _convergence_groups(runs))
+    assert groups == [["f0.05", "f0.025", "f0.0125"], ["u0.1", "u0.05"]]
