@@ -438,7 +438,10 @@ def build_neighbour_list(x, h, phase, gsrc, gwall, xg, skin, cap, nbuild):
     stable-partitioned by class, and the stage work arrays. cap: expected
     number of candidates (0: unknown). One scan over the points in slot order
     into a growable buffer (threads.build_neighbour_list_threaded: the same
-    scan on chunks of slots, the same list)."""
+    scan on chunks of slots, the same list); on a graded lattice (h_max >=
+    CLASS_RATIO h_min) the search by h class, build_by_class."""
+    if graded(h):
+        return build_by_class(x, h, phase, gsrc, gwall, xg, skin, cap, nbuild)
     d = x.shape[0]
     n = x.shape[1]
     ng = gsrc.shape[0]
@@ -469,6 +472,221 @@ def build_neighbour_list(x, h, phase, gsrc, gwall, xg, skin, cap, nbuild):
             bc = nbc
         nc = scan_point(sp, nr, rlo, rhi, qs, xs, hs, ts, skin, n, xp, bi, bj, bc, nc)
     return finish_list(x, h, gsrc, gwall, gph, skin, nbuild, bi, bj, bc, nc)
+
+
+# ---------------------------------------------------------------------------
+# Graded lattices: the search by smoothing-length class
+# ---------------------------------------------------------------------------
+
+#: h_max / h_min from which the search runs by h class (build_by_class): on a
+#: uniform lattice (h within a factor 2) the one-grid search, bit for bit.
+CLASS_RATIO = 2.0
+#: at most this many h classes (a factor 2^(CLASSES - 1) of h between the
+#: first and the last; any h beyond goes to the last)
+CLASSES = 8
+
+
+@njit(cache=True)
+def graded(h):
+    """Whether a build searches by h class (build_by_class): h_max >=
+    CLASS_RATIO h_min over the particles (a ghost has its source's h)."""
+    hmin = np.inf
+    hmax = 0.0
+    for i in range(h.shape[0]):
+        if h[i] < hmin:
+            hmin = h[i]
+        if h[i] > hmax:
+            hmax = h[i]
+    return hmax >= CLASS_RATIO * hmin
+
+
+@njit(cache=True)
+def _class_grid(pts, hp, tp, ids, w, nt):
+    """The class's points ``ids`` sorted on cells of width >= w: (lo, 1/width,
+    cells per axis, cell of each point indexed by global point, cell start
+    slots, global point per slot, and coordinates, h and tag per slot)."""
+    d = pts.shape[0]
+    m = ids.shape[0]
+    sub = np.empty((d, m))
+    for k in range(m):
+        for a in range(d):
+            sub[a, k] = pts[a, ids[k]]
+    empty = np.empty((d, 0))
+    lo, inv_w, ncell = cell_grid(sub, empty, w)
+    cell_loc, cell_start, qs_loc = cell_sort(sub, empty, lo, inv_w, ncell)
+    cell_of = np.zeros(nt, np.int64)
+    qs = np.empty(m, np.int64)
+    xs = np.empty((d, m))
+    hs = np.empty(m)
+    ts = np.empty(m, np.int64)
+    for k in range(m):
+        cell_of[ids[k]] = cell_loc[k]
+    for slot in range(m):
+        q = ids[qs_loc[slot]]
+        qs[slot] = q
+        for a in range(d):
+            xs[a, slot] = pts[a, q]
+        hs[slot] = hp[q]
+        ts[slot] = tp[q]
+    return lo, inv_w, ncell, cell_of, cell_start, qs, xs, hs, ts
+
+
+@njit(cache=True)
+def _grow(bi, bj, bc, nc, need):
+    """The candidate buffers with room for ``need`` more after nc."""
+    if nc + need <= bi.shape[0]:
+        return bi, bj, bc
+    m = max(2 * bi.shape[0], nc + need)
+    nbi = np.empty(m, np.int64)
+    nbj = np.empty(m, np.int64)
+    nbc = np.empty(m, np.int64)
+    nbi[:nc] = bi[:nc]
+    nbj[:nc] = bj[:nc]
+    nbc[:nc] = bc[:nc]
+    return nbi, nbj, nbc
+
+
+@njit(cache=True)
+def build_by_class(x, h, phase, gsrc, gwall, xg, skin, cap, nbuild):
+    """build_neighbour_list for a graded lattice (h_max >= CLASS_RATIO h_min):
+    the points (fluid and ghosts) go into classes of h, k = round(log2(h /
+    h_min)), and each pair of classes is searched on a grid of its own: a
+    class with itself by the one-grid half-stencil scan (stencil_rows,
+    scan_point) on cells of 2 h_max(k) + skin; class k with a coarser class l
+    by scanning the 3^d cells around each point of k on the grid of l's
+    points, cells of h_max(k) + h_max(l) + skin. The same candidate
+    criterion and storage as the one-grid scan (|x_i - x_j| < h_i + h_j +
+    skin, (min, max) for fluid pairs, (fluid, ghost) for wall pairs, no
+    ghost-ghost pair), each pair once; their order is by class pair, then by
+    slot. On one grid of cells 2 h_max + skin a fine particle tests the
+    (2 h_max / spacing)^d points of each of its cells, (0.3/0.0125)^2 = 576
+    on R1's 0.0125 m box in a 0.1 m lattice: that build took 13 RHS."""
+    d = x.shape[0]
+    n = x.shape[1]
+    ng = gsrc.shape[0]
+    nt = n + ng
+    hg, gph, _ = ghost_props(x, h, phase, gsrc, skin)
+    pts = np.empty((d, nt))
+    hp = np.empty(nt)
+    tp = np.empty(nt, np.int64)
+    for q in range(nt):
+        for a in range(d):
+            pts[a, q] = x[a, q] if q < n else xg[a, q - n]
+        hp[q] = h[q] if q < n else hg[q - n]
+        tp[q] = phase[q] if q < n else gph[q - n]
+    hmin = np.inf
+    for q in range(nt):
+        if hp[q] < hmin:
+            hmin = hp[q]
+    cls = np.empty(nt, np.int64)
+    count = np.zeros(CLASSES, np.int64)
+    hcls = np.zeros(CLASSES)
+    for q in range(nt):
+        k = int(np.floor(np.log2(hp[q] / hmin) + 0.5))
+        k = min(max(k, 0), CLASSES - 1)
+        cls[q] = k
+        count[k] += 1
+        if hp[q] > hcls[k]:
+            hcls[k] = hp[q]
+    ids = []
+    for k in range(CLASSES):
+        ids.append(np.empty(count[k], np.int64))
+    fill = np.zeros(CLASSES, np.int64)
+    for q in range(nt):
+        k = cls[q]
+        ids[k][fill[k]] = q
+        fill[k] += 1
+    if cap <= 0:
+        cap = 8 * nt
+    if cap < 16:
+        cap = 16
+    bi = np.empty(cap, np.int64)
+    bj = np.empty(cap, np.int64)
+    bc = np.empty(cap, np.int64)
+    nc = 0
+    cc, rlo, rhi, xp = scan_work(d)
+    nrow = 3 ** (d - 1)
+    for l in range(CLASSES):
+        if count[l] == 0:
+            continue
+        # class l with itself: the one-grid scan on l's points
+        lo, inv_w, ncell, cell_of, cell_start, qs, xs, hs, ts = _class_grid(
+            pts, hp, tp, ids[l], 2.0 * hcls[l] + skin, nt)
+        for sp in range(count[l]):
+            nr, need = stencil_rows(sp, qs, cell_of, cell_start, ncell, cc, rlo, rhi)
+            bi, bj, bc = _grow(bi, bj, bc, nc, need)
+            nc = scan_point(sp, nr, rlo, rhi, qs, xs, hs, ts, skin, n, xp, bi, bj, bc, nc)
+        # every finer class k < l against l's points
+        for k in range(l):
+            if count[k] == 0:
+                continue
+            lo, inv_w, ncell, cell_of, cell_start, qs, xs, hs, ts = _class_grid(
+                pts, hp, tp, ids[l], hcls[k] + hcls[l] + skin, nt)
+            for kk in range(count[k]):
+                qp = ids[k][kk]
+                # the 3^d cells around qp's position on l's grid, as rows along axis 0
+                need = 0
+                nr = 0
+                for a in range(d):
+                    t = (pts[a, qp] - lo[a]) * inv_w[a]
+                    ca = int(t) if t >= 0.0 else -1
+                    if t >= ncell[a]:
+                        ca = ncell[a]
+                    cc[a] = ca
+                for s in range(nrow):
+                    t = s
+                    idx = 0
+                    stride = ncell[0]
+                    ok_row = True
+                    for a in range(1, d):
+                        ca = cc[a] + (t % 3) - 1
+                        t //= 3
+                        if ca < 0 or ca >= ncell[a]:
+                            ok_row = False
+                            break
+                        idx += ca * stride
+                        stride *= ncell[a]
+                    c0lo = max(cc[0] - 1, 0)
+                    c0hi = min(cc[0] + 1, ncell[0] - 1)
+                    if not ok_row or c0lo > c0hi:
+                        continue
+                    rlo[nr] = cell_start[idx + c0lo]
+                    rhi[nr] = cell_start[idx + c0hi + 1]
+                    need += rhi[nr] - rlo[nr]
+                    nr += 1
+                bi, bj, bc = _grow(bi, bj, bc, nc, need)
+                nc = _scan_other(qp, pts, hp, tp, nr, rlo, rhi, qs, xs, hs, ts, skin, n,
+                                 bi, bj, bc, nc)
+    return finish_list(x, h, gsrc, gwall, gph, skin, nbuild, bi, bj, bc, nc)
+
+
+@njit(cache=True, inline="always")
+def _scan_other(qp, pts, hp, tp, nr, rlo, rhi, qs, xs, hs, ts, skin, n, bi, bj, bc, nc):
+    """scan_point for a point qp of another (finer) class than the slots it
+    tests: every slot of the ranges (the full stencil), stored as scan_point
+    stores (class code, (min, max), (fluid, ghost), no ghost-ghost pair)."""
+    d = xs.shape[0]
+    hq_p = hp[qp] + skin
+    tq = tp[qp]
+    gp = np.int64(qp >= n)
+    for r in range(nr):
+        for sq in range(rlo[r], rhi[r]):
+            qq = qs[sq]
+            r2 = 0.0
+            for a in range(d):
+                dxa = xs[a, sq] - pts[a, qp]
+                r2 += dxa * dxa
+            rc = hq_p + hs[sq]
+            gq = np.int64(qq >= n)
+            lo_q = min(qp, qq)
+            hi_q = max(qp, qq)
+            wall = gp | gq
+            other = np.int64(ts[sq] != tq)
+            bi[nc] = lo_q
+            bj[nc] = hi_q - n * wall
+            bc[nc] = wall * (1 + other) + (1 - wall) * 3 * other
+            nc += np.int64(r2 < rc * rc) & (1 - (gp & gq))
+    return nc
 
 
 # ---------------------------------------------------------------------------

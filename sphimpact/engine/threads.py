@@ -32,8 +32,9 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from sphimpact.engine.neighbours import (count_kept, finish_list, fluid_pair_geometry,
-                                         scan_point, scan_work, sorted_points, stencil_rows)
+from sphimpact.engine.neighbours import (build_by_class, count_kept, finish_list,
+                                         fluid_pair_geometry, graded, scan_point, scan_work,
+                                         sorted_points, stencil_rows)
 from sphimpact.engine.state import particle_fields, primitives, primitives_rows
 from sphimpact.physics.fluxes import same_phase
 from sphimpact.physics.muscl import same_phase_sums_fluid
@@ -193,6 +194,8 @@ def build_neighbour_list_threaded(nt, x, h, phase, gsrc, gwall, xg, skin, cap, n
     repeated if a chunk runs out); the rows joined in chunk order are the serial
     scan's candidates in the serial order, so the list is the serial one bit
     for bit."""
+    if graded(h):       # the search by h class (serial): the serial list
+        return build_by_class(x, h, phase, gsrc, gwall, xg, skin, cap, nbuild)
     n = x.shape[1]
     ng = gsrc.shape[0]
     slots = n + ng
