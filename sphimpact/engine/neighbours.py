@@ -501,7 +501,7 @@ def graded(h):
 
 
 @njit(cache=True)
-def _class_grid(pts, hp, tp, ids, w, nt):
+def class_grid(pts, hp, tp, ids, w, nt):
     """The class's points ``ids`` sorted on cells of width >= w: (lo, 1/width,
     cells per axis, cell of each point indexed by global point, cell start
     slots, global point per slot, and coordinates, h and tag per slot)."""
@@ -547,20 +547,11 @@ def _grow(bi, bj, bc, nc, need):
 
 
 @njit(cache=True)
-def build_by_class(x, h, phase, gsrc, gwall, xg, skin, cap, nbuild):
-    """build_neighbour_list for a graded lattice (h_max >= CLASS_RATIO h_min):
-    the points (fluid and ghosts) go into classes of h, k = round(log2(h /
-    h_min)), and each pair of classes is searched on a grid of its own: a
-    class with itself by the one-grid half-stencil scan (stencil_rows,
-    scan_point) on cells of 2 h_max(k) + skin; class k with a coarser class l
-    by scanning the 3^d cells around each point of k on the grid of l's
-    points, cells of h_max(k) + h_max(l) + skin. The same candidate
-    criterion and storage as the one-grid scan (|x_i - x_j| < h_i + h_j +
-    skin, (min, max) for fluid pairs, (fluid, ghost) for wall pairs, no
-    ghost-ghost pair), each pair once; their order is by class pair, then by
-    slot. On one grid of cells 2 h_max + skin a fine particle tests the
-    (2 h_max / spacing)^d points of each of its cells, (0.3/0.0125)^2 = 576
-    on R1's 0.0125 m box in a 0.1 m lattice: that build took 13 RHS."""
+def h_classes(x, h, phase, gsrc, xg, skin):
+    """The points of a build (fluid x, then the ghosts xg) by h class k =
+    round(log2(h / h_min)) (at most CLASSES): (phase of each ghost, point
+    coordinates, h and tag, the points of each class in index order, the
+    count and the largest h of each class)."""
     d = x.shape[0]
     n = x.shape[1]
     ng = gsrc.shape[0]
@@ -596,6 +587,68 @@ def build_by_class(x, h, phase, gsrc, gwall, xg, skin, cap, nbuild):
         k = cls[q]
         ids[k][fill[k]] = q
         fill[k] += 1
+    return gph, pts, hp, tp, ids, count, hcls
+
+
+@njit(cache=True, inline="always")
+def other_rows(qp, pts, lo, inv_w, ncell, cell_start, cc, rlo, rhi):
+    """The slot ranges [rlo[r], rhi[r]) of the 3^d cells around point qp on
+    another class's grid (lo, inv_w, ncell, cell_start), as rows along axis 0
+    (a point beyond the grid: its nearest cells); returns (number of ranges,
+    points in them)."""
+    d = pts.shape[0]
+    nrow = 3 ** (d - 1)
+    for a in range(d):
+        t = (pts[a, qp] - lo[a]) * inv_w[a]
+        ca = int(t) if t >= 0.0 else -1
+        if t >= ncell[a]:
+            ca = ncell[a]
+        cc[a] = ca
+    c0lo = max(cc[0] - 1, 0)
+    c0hi = min(cc[0] + 1, ncell[0] - 1)
+    need = 0
+    nr = 0
+    for s in range(nrow):
+        t = s
+        idx = 0
+        stride = ncell[0]
+        ok = True
+        for a in range(1, d):
+            ca = cc[a] + (t % 3) - 1
+            t //= 3
+            if ca < 0 or ca >= ncell[a]:
+                ok = False
+                break
+            idx += ca * stride
+            stride *= ncell[a]
+        if not ok or c0lo > c0hi:
+            continue
+        rlo[nr] = cell_start[idx + c0lo]
+        rhi[nr] = cell_start[idx + c0hi + 1]
+        need += rhi[nr] - rlo[nr]
+        nr += 1
+    return nr, need
+
+
+@njit(cache=True)
+def build_by_class(x, h, phase, gsrc, gwall, xg, skin, cap, nbuild):
+    """build_neighbour_list for a graded lattice (h_max >= CLASS_RATIO h_min):
+    the points (fluid and ghosts) go into classes of h, k = round(log2(h /
+    h_min)), and each pair of classes is searched on a grid of its own: a
+    class with itself by the one-grid half-stencil scan (stencil_rows,
+    scan_point) on cells of 2 h_max(k) + skin; class k with a coarser class l
+    by scanning the 3^d cells around each point of k on the grid of l's
+    points, cells of h_max(k) + h_max(l) + skin. The same candidate
+    criterion and storage as the one-grid scan (|x_i - x_j| < h_i + h_j +
+    skin, (min, max) for fluid pairs, (fluid, ghost) for wall pairs, no
+    ghost-ghost pair), each pair once; their order is by class pair, then by
+    slot. On one grid of cells 2 h_max + skin a fine particle tests the
+    (2 h_max / spacing)^d points of each of its cells, (0.3/0.0125)^2 = 576
+    on R1's 0.0125 m box in a 0.1 m lattice: that build took 13 RHS."""
+    d = x.shape[0]
+    n = x.shape[1]
+    nt = n + gsrc.shape[0]
+    gph, pts, hp, tp, ids, count, hcls = h_classes(x, h, phase, gsrc, xg, skin)
     if cap <= 0:
         cap = 8 * nt
     if cap < 16:
@@ -605,12 +658,11 @@ def build_by_class(x, h, phase, gsrc, gwall, xg, skin, cap, nbuild):
     bc = np.empty(cap, np.int64)
     nc = 0
     cc, rlo, rhi, xp = scan_work(d)
-    nrow = 3 ** (d - 1)
     for l in range(CLASSES):
         if count[l] == 0:
             continue
         # class l with itself: the one-grid scan on l's points
-        lo, inv_w, ncell, cell_of, cell_start, qs, xs, hs, ts = _class_grid(
+        lo, inv_w, ncell, cell_of, cell_start, qs, xs, hs, ts = class_grid(
             pts, hp, tp, ids[l], 2.0 * hcls[l] + skin, nt)
         for sp in range(count[l]):
             nr, need = stencil_rows(sp, qs, cell_of, cell_start, ncell, cc, rlo, rhi)
@@ -620,48 +672,19 @@ def build_by_class(x, h, phase, gsrc, gwall, xg, skin, cap, nbuild):
         for k in range(l):
             if count[k] == 0:
                 continue
-            lo, inv_w, ncell, cell_of, cell_start, qs, xs, hs, ts = _class_grid(
+            lo, inv_w, ncell, cell_of, cell_start, qs, xs, hs, ts = class_grid(
                 pts, hp, tp, ids[l], hcls[k] + hcls[l] + skin, nt)
             for kk in range(count[k]):
                 qp = ids[k][kk]
-                # the 3^d cells around qp's position on l's grid, as rows along axis 0
-                need = 0
-                nr = 0
-                for a in range(d):
-                    t = (pts[a, qp] - lo[a]) * inv_w[a]
-                    ca = int(t) if t >= 0.0 else -1
-                    if t >= ncell[a]:
-                        ca = ncell[a]
-                    cc[a] = ca
-                for s in range(nrow):
-                    t = s
-                    idx = 0
-                    stride = ncell[0]
-                    ok_row = True
-                    for a in range(1, d):
-                        ca = cc[a] + (t % 3) - 1
-                        t //= 3
-                        if ca < 0 or ca >= ncell[a]:
-                            ok_row = False
-                            break
-                        idx += ca * stride
-                        stride *= ncell[a]
-                    c0lo = max(cc[0] - 1, 0)
-                    c0hi = min(cc[0] + 1, ncell[0] - 1)
-                    if not ok_row or c0lo > c0hi:
-                        continue
-                    rlo[nr] = cell_start[idx + c0lo]
-                    rhi[nr] = cell_start[idx + c0hi + 1]
-                    need += rhi[nr] - rlo[nr]
-                    nr += 1
+                nr, need = other_rows(qp, pts, lo, inv_w, ncell, cell_start, cc, rlo, rhi)
                 bi, bj, bc = _grow(bi, bj, bc, nc, need)
-                nc = _scan_other(qp, pts, hp, tp, nr, rlo, rhi, qs, xs, hs, ts, skin, n,
+                nc = scan_other(qp, pts, hp, tp, nr, rlo, rhi, qs, xs, hs, ts, skin, n,
                                  bi, bj, bc, nc)
     return finish_list(x, h, gsrc, gwall, gph, skin, nbuild, bi, bj, bc, nc)
 
 
 @njit(cache=True, inline="always")
-def _scan_other(qp, pts, hp, tp, nr, rlo, rhi, qs, xs, hs, ts, skin, n, bi, bj, bc, nc):
+def scan_other(qp, pts, hp, tp, nr, rlo, rhi, qs, xs, hs, ts, skin, n, bi, bj, bc, nc):
     """scan_point for a point qp of another (finer) class than the slots it
     tests: every slot of the ranges (the full stencil), stored as scan_point
     stores (class code, (min, max), (fluid, ghost), no ghost-ghost pair)."""

@@ -32,9 +32,10 @@ import numba
 import numpy as np
 from numba import njit, prange
 
-from sphimpact.engine.neighbours import (build_by_class, count_kept, finish_list,
-                                         fluid_pair_geometry, graded, scan_point, scan_work,
-                                         sorted_points, stencil_rows)
+from sphimpact.engine.neighbours import (CLASSES, class_grid, count_kept, finish_list,
+                                         fluid_pair_geometry, graded, h_classes, other_rows,
+                                         scan_other, scan_point, scan_work, sorted_points,
+                                         stencil_rows)
 from sphimpact.engine.state import particle_fields, primitives, primitives_rows
 from sphimpact.physics.fluxes import same_phase
 from sphimpact.physics.muscl import same_phase_sums_fluid
@@ -194,8 +195,8 @@ def build_neighbour_list_threaded(nt, x, h, phase, gsrc, gwall, xg, skin, cap, n
     repeated if a chunk runs out); the rows joined in chunk order are the serial
     scan's candidates in the serial order, so the list is the serial one bit
     for bit."""
-    if graded(h):       # the search by h class (serial): the serial list
-        return build_by_class(x, h, phase, gsrc, gwall, xg, skin, cap, nbuild)
+    if graded(h):       # the search by h class
+        return build_by_class_threaded(nt, x, h, phase, gsrc, gwall, xg, skin, cap, nbuild)
     n = x.shape[1]
     ng = gsrc.shape[0]
     slots = n + ng
@@ -225,6 +226,105 @@ def build_neighbour_list_threaded(nt, x, h, phase, gsrc, gwall, xg, skin, cap, n
         ac[k:k + c] = bc[th, :c]
         k += c
     return finish_list(x, h, gsrc, gwall, gph, skin, nbuild, ai, aj, ac, nc)
+
+
+@njit(cache=True, parallel=True)
+def _scan_other_chunks(nt, idk, pts, hp, tp, lo, inv_w, ncell, cell_start, qs, xs, hs, ts,
+                       skin, n, bi, bj, bc, counts):
+    """The cross-class scan of neighbours.build_by_class (the points idk of a
+    finer class on a coarser class's grid) on nt chunks of idk, as
+    _scan_chunks."""
+    d = xs.shape[0]
+    capt = bi.shape[1]
+    for th in prange(nt):
+        s0, s1 = chunk(th, nt, 0, idk.shape[0])
+        cc, rlo, rhi, xp = scan_work(d)
+        nc = 0
+        for kk in range(s0, s1):
+            qp = idk[kk]
+            nr, need = other_rows(qp, pts, lo, inv_w, ncell, cell_start, cc, rlo, rhi)
+            if nc + need > capt:
+                nc = -1
+                break
+            nc = scan_other(qp, pts, hp, tp, nr, rlo, rhi, qs, xs, hs, ts, skin, n, bi[th],
+                            bj[th], bc[th], nc)
+        counts[th] = nc
+
+
+@njit(cache=True)
+def _append_rows(ai, aj, ac, k, bi, bj, bc, counts, nt):
+    """The chunk rows of one scan appended in chunk order at k (ai.. grown as
+    needed); returns (ai, aj, ac, new k)."""
+    add = counts[:nt].sum()
+    if k + add > ai.shape[0]:
+        m = max(2 * ai.shape[0], k + add)
+        ni = np.empty(m, np.int64)
+        nj = np.empty(m, np.int64)
+        nk = np.empty(m, np.int64)
+        ni[:k] = ai[:k]
+        nj[:k] = aj[:k]
+        nk[:k] = ac[:k]
+        ai, aj, ac = ni, nj, nk
+    for th in range(nt):
+        c = counts[th]
+        ai[k:k + c] = bi[th, :c]
+        aj[k:k + c] = bj[th, :c]
+        ac[k:k + c] = bc[th, :c]
+        k += c
+    return ai, aj, ac, k
+
+
+@njit(cache=True)
+def build_by_class_threaded(nt, x, h, phase, gsrc, gwall, xg, skin, cap, nbuild):
+    """neighbours.build_by_class with each class pair's scan on nt threads
+    (the class grids and the join stay serial): each scan's chunks joined in
+    chunk order, the scans in the serial order, so the list is the serial
+    one bit for bit."""
+    n = x.shape[1]
+    npt = n + gsrc.shape[0]
+    gph, pts, hp, tp, ids, count, hcls = h_classes(x, h, phase, gsrc, xg, skin)
+    if cap <= 0:
+        cap = 8 * npt
+    capt = (3 * cap) // (2 * nt) + 1024
+    counts = np.empty(nt, np.int64)
+    ai = np.empty(cap + 16, np.int64)
+    aj = np.empty(cap + 16, np.int64)
+    ac = np.empty(cap + 16, np.int64)
+    k = 0
+    bi = np.empty((nt, capt), np.int64)
+    bj = np.empty((nt, capt), np.int64)
+    bc = np.empty((nt, capt), np.int64)
+    for l in range(CLASSES):
+        if count[l] == 0:
+            continue
+        lo, inv_w, ncell, cell_of, cell_start, qs, xs, hs, ts = class_grid(
+            pts, hp, tp, ids[l], 2.0 * hcls[l] + skin, npt)
+        while True:
+            _scan_chunks(nt, count[l], qs, cell_of, cell_start, ncell, xs, hs, ts, skin, n,
+                         bi, bj, bc, counts)
+            if counts.min() >= 0:
+                break
+            capt *= 2
+            bi = np.empty((nt, capt), np.int64)
+            bj = np.empty((nt, capt), np.int64)
+            bc = np.empty((nt, capt), np.int64)
+        ai, aj, ac, k = _append_rows(ai, aj, ac, k, bi, bj, bc, counts, nt)
+        for kc in range(l):
+            if count[kc] == 0:
+                continue
+            lo, inv_w, ncell, cell_of, cell_start, qs, xs, hs, ts = class_grid(
+                pts, hp, tp, ids[l], hcls[kc] + hcls[l] + skin, npt)
+            while True:
+                _scan_other_chunks(nt, ids[kc], pts, hp, tp, lo, inv_w, ncell, cell_start,
+                                   qs, xs, hs, ts, skin, n, bi, bj, bc, counts)
+                if counts.min() >= 0:
+                    break
+                capt *= 2
+                bi = np.empty((nt, capt), np.int64)
+                bj = np.empty((nt, capt), np.int64)
+                bc = np.empty((nt, capt), np.int64)
+            ai, aj, ac, k = _append_rows(ai, aj, ac, k, bi, bj, bc, counts, nt)
+    return finish_list(x, h, gsrc, gwall, gph, skin, nbuild, ai, aj, ac, k)
 
 
 @njit(cache=True, parallel=True)

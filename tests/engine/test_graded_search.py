@@ -74,6 +74,13 @@ def test_class_search_lists_the_one_grid_candidates():
             same = nl.cand[:, :nl.bounds[1]]
             assert np.all(same[0] < same[1])
             assert len(_pairs(nl, 0)) == nl.bounds[1]
+        # the threaded class search: the serial list bit for bit (each scan's
+        # chunks joined in chunk order), also with a capacity hint far too small
+        ser = N.build_by_class(x, h, phase, gsrc, gwall, xg, skin, 0, 1)
+        for nt in (2, 3):
+            for cap in (0, 100):
+                thr = build_neighbour_list_threaded(nt, x, h, phase, gsrc, gwall, xg, skin, cap, 1)
+                assert np.array_equal(thr.cand, ser.cand) and np.array_equal(thr.bounds, ser.bounds)
 
 
 def test_uniform_lattice_keeps_the_one_grid_search():
