@@ -227,15 +227,18 @@ def gas_in_liquid(x, y, phase, h, gas_id, walls=()):
     liquid and no wall is within 2 h (a gas particle under liquid at a wall is
     gas trapped against the wall, not in the bulk). ``walls``: (axis, position)
     of the solid walls (a symmetry plane is not one: across it the particle's
-    mirror neighbours are liquid too). Returns their indices."""
+    mirror neighbours are liquid too). Returns their indices. Particles with
+    a non-finite position or h (the last snapshot of a run that failed
+    unstable) are left out, as neighbours and as candidates."""
     from scipy.spatial import cKDTree
     pts = np.column_stack((x, y))
-    tree = cKDTree(pts)
+    ok = np.flatnonzero(np.all(np.isfinite(pts), axis=1) & np.isfinite(h))
+    tree = cKDTree(pts[ok])
     out = []
-    for i in np.flatnonzero(phase == gas_id):
+    for i in np.flatnonzero((phase == gas_id) & np.isin(np.arange(len(phase)), ok)):
         if any(abs(pts[i, a] - pos) < 2.0 * h[i] for a, pos in walls):
             continue
-        nb = [j for j in tree.query_ball_point(pts[i], 2.0 * h[i]) if j != i]
+        nb = [ok[j] for j in tree.query_ball_point(pts[i], 2.0 * h[i]) if ok[j] != i]
         if nb and np.all(phase[nb] != gas_id):
             out.append(int(i))
     return np.array(out, dtype=int)
