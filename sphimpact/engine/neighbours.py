@@ -458,18 +458,7 @@ def build_neighbour_list(x, h, phase, gsrc, gwall, xg, skin, cap, nbuild):
     cc, rlo, rhi, xp = scan_work(d)
     for sp in range(nt):
         nr, need = stencil_rows(sp, qs, cell_of, cell_start, ncell, cc, rlo, rhi)
-        if nc + need > bi.shape[0]:
-            m = max(2 * bi.shape[0], nc + need)
-            nbi = np.empty(m, np.int64)
-            nbj = np.empty(m, np.int64)
-            nbc = np.empty(m, np.int64)
-            for q2 in range(nc):
-                nbi[q2] = bi[q2]
-                nbj[q2] = bj[q2]
-                nbc[q2] = bc[q2]
-            bi = nbi
-            bj = nbj
-            bc = nbc
+        bi, bj, bc = _grow(bi, bj, bc, nc, need)
         nc = scan_point(sp, nr, rlo, rhi, qs, xs, hs, ts, skin, n, xp, bi, bj, bc, nc)
     return finish_list(x, h, gsrc, gwall, gph, skin, nbuild, bi, bj, bc, nc)
 
