@@ -392,12 +392,13 @@ def test_falling_patch_tables_physics(patch_report):
     np.testing.assert_allclose(conv.set_index("case").loc[pr.index, "peak_fs_Pa"],
                                pr["peak_fs_Pa"], rtol=1e-5)
     # the impulse and rise time of a scale-1 run are the run summary's (the same
-    # trace, analysis.pulse_impulse / rise_time; 1e-6: the gauge formed apart)
+    # trace, analysis.pulse_impulse / rise_time; 1e-5: the report's CSV keeps 6
+    # significant digits, as for the peaks above)
     summary = pd.read_csv(sw / "index.csv").set_index("case")
     for case in ("R1_dx0.5", "R1_dx0.25", "R2_dx0.5", "R2_dx0.25"):
         rec = conv.set_index("case").loc[case]
-        assert rec["impulse_fs_Pa_s"] == pytest.approx(summary.loc[case, "impulse"], rel=1e-6)
-        assert rec["rise_time_fs_s"] == pytest.approx(summary.loc[case, "rise_time"], rel=1e-6)
+        assert rec["impulse_fs_Pa_s"] == pytest.approx(summary.loc[case, "impulse"], rel=1e-5)
+        assert rec["rise_time_fs_s"] == pytest.approx(summary.loc[case, "rise_time"], rel=1e-5)
     # cost of accuracy: one group per case and law, the dx 0.25 run its reference
     # (zero differences), the dx 0.5 run's differences recomputed from the index
     cost = pd.read_csv(t / "cost_finest.csv")
