@@ -325,6 +325,25 @@ def scan_work(d):
 
 
 @njit(cache=True, inline="always")
+def row_index(s, cc, ncell):
+    """Index of the axis-0-first cell of stencil row s (of 3^(d-1)) around the
+    cell cc: the row's offsets -1, 0, +1 along axes 1.. from s in base 3;
+    -1 when the row lies outside the grid."""
+    d = ncell.shape[0]
+    t = s
+    idx = 0
+    stride = ncell[0]
+    for a in range(1, d):
+        ca = cc[a] + (t % 3) - 1
+        t //= 3
+        if ca < 0 or ca >= ncell[a]:
+            return -1
+        idx += ca * stride
+        stride *= ncell[a]
+    return idx
+
+
+@njit(cache=True, inline="always")
 def stencil_rows(sp, qs, cell_of, cell_start, ncell, cc, rlo, rhi):
     """The slot ranges [rlo[r], rhi[r]) point sp tests (half stencil: the later
     points of its own row of 3 cells along axis 0, the whole rows with a larger
@@ -342,18 +361,8 @@ def stencil_rows(sp, qs, cell_of, cell_start, ncell, cc, rlo, rhi):
     nr = 0
     need = 0
     for s in range(nrow):
-        t = s
-        idx = 0
-        stride = ncell[0]
-        ok = True
-        for a in range(1, d):
-            ca = cc[a] + (t % 3) - 1
-            t //= 3
-            if ca < 0 or ca >= ncell[a]:
-                ok = False
-                break
-            idx += ca * stride
-            stride *= ncell[a]
+        idx = row_index(s, cc, ncell)
+        ok = idx >= 0
         if not ok or idx < own:
             continue
         rlo[nr] = sp + 1 if idx == own else cell_start[idx + c0lo]
@@ -373,11 +382,18 @@ def scan_point(sp, nr, rlo, rhi, qs, xs, hs, ts, skin, n, xp, bi, bj, bc, nc):
     ghost-ghost pairs are dropped. No branches: every point of the ranges is
     tested and written, the count advances for a candidate."""
     d = xs.shape[0]
-    qp = qs[sp]
     for a in range(d):
         xp[a] = xs[a, sp]
-    hp = hs[sp] + skin
-    tp = ts[sp]
+    return scan_slots(qs[sp], xp, hs[sp] + skin, ts[sp], nr, rlo, rhi, qs, xs, hs, ts, n,
+                      bi, bj, bc, nc)
+
+
+@njit(cache=True, inline="always")
+def scan_slots(qp, xp, hp, tp, nr, rlo, rhi, qs, xs, hs, ts, n, bi, bj, bc, nc):
+    """Point qp (coordinates xp, h + skin hp, tag tp) against every slot of the
+    ranges [rlo[r], rhi[r]): append the candidates (r < hp + h_q) to (bi, bj, bc)
+    from nc as scan_point stores them; returns the new count."""
+    d = xs.shape[0]
     gp = np.int64(qp >= n)
     for r in range(nr):
         for sq in range(rlo[r], rhi[r]):
@@ -458,7 +474,7 @@ def build_neighbour_list(x, h, phase, gsrc, gwall, xg, skin, cap, nbuild):
     cc, rlo, rhi, xp = scan_work(d)
     for sp in range(nt):
         nr, need = stencil_rows(sp, qs, cell_of, cell_start, ncell, cc, rlo, rhi)
-        bi, bj, bc = _grow(bi, bj, bc, nc, need)
+        bi, bj, bc = grow_buffers(bi, bj, bc, nc, need)
         nc = scan_point(sp, nr, rlo, rhi, qs, xs, hs, ts, skin, n, xp, bi, bj, bc, nc)
     return finish_list(x, h, gsrc, gwall, gph, skin, nbuild, bi, bj, bc, nc)
 
@@ -521,7 +537,7 @@ def class_grid(pts, hp, tp, ids, w, nt):
 
 
 @njit(cache=True)
-def _grow(bi, bj, bc, nc, need):
+def grow_buffers(bi, bj, bc, nc, need):
     """The candidate buffers with room for ``need`` more after nc."""
     if nc + need <= bi.shape[0]:
         return bi, bj, bc
@@ -598,18 +614,8 @@ def other_rows(qp, pts, lo, inv_w, ncell, cell_start, cc, rlo, rhi):
     need = 0
     nr = 0
     for s in range(nrow):
-        t = s
-        idx = 0
-        stride = ncell[0]
-        ok = True
-        for a in range(1, d):
-            ca = cc[a] + (t % 3) - 1
-            t //= 3
-            if ca < 0 or ca >= ncell[a]:
-                ok = False
-                break
-            idx += ca * stride
-            stride *= ncell[a]
+        idx = row_index(s, cc, ncell)
+        ok = idx >= 0
         if not ok or c0lo > c0hi:
             continue
         rlo[nr] = cell_start[idx + c0lo]
@@ -655,7 +661,7 @@ def build_by_class(x, h, phase, gsrc, gwall, xg, skin, cap, nbuild):
             pts, hp, tp, ids[l], 2.0 * hcls[l] + skin, nt)
         for sp in range(count[l]):
             nr, need = stencil_rows(sp, qs, cell_of, cell_start, ncell, cc, rlo, rhi)
-            bi, bj, bc = _grow(bi, bj, bc, nc, need)
+            bi, bj, bc = grow_buffers(bi, bj, bc, nc, need)
             nc = scan_point(sp, nr, rlo, rhi, qs, xs, hs, ts, skin, n, xp, bi, bj, bc, nc)
         # every finer class k < l against l's points
         for k in range(l):
@@ -666,39 +672,20 @@ def build_by_class(x, h, phase, gsrc, gwall, xg, skin, cap, nbuild):
             for kk in range(count[k]):
                 qp = ids[k][kk]
                 nr, need = other_rows(qp, pts, lo, inv_w, ncell, cell_start, cc, rlo, rhi)
-                bi, bj, bc = _grow(bi, bj, bc, nc, need)
-                nc = scan_other(qp, pts, hp, tp, nr, rlo, rhi, qs, xs, hs, ts, skin, n,
-                                 bi, bj, bc, nc)
+                bi, bj, bc = grow_buffers(bi, bj, bc, nc, need)
+                nc = scan_other(qp, pts, hp, tp, nr, rlo, rhi, qs, xs, hs, ts, skin, n, xp,
+                                bi, bj, bc, nc)
     return finish_list(x, h, gsrc, gwall, gph, skin, nbuild, bi, bj, bc, nc)
 
 
 @njit(cache=True, inline="always")
-def scan_other(qp, pts, hp, tp, nr, rlo, rhi, qs, xs, hs, ts, skin, n, bi, bj, bc, nc):
+def scan_other(qp, pts, hp, tp, nr, rlo, rhi, qs, xs, hs, ts, skin, n, xp, bi, bj, bc, nc):
     """scan_point for a point qp of another (finer) class than the slots it
-    tests: every slot of the ranges (the full stencil), stored as scan_point
-    stores (class code, (min, max), (fluid, ghost), no ghost-ghost pair)."""
-    d = xs.shape[0]
-    hq_p = hp[qp] + skin
-    tq = tp[qp]
-    gp = np.int64(qp >= n)
-    for r in range(nr):
-        for sq in range(rlo[r], rhi[r]):
-            qq = qs[sq]
-            r2 = 0.0
-            for a in range(d):
-                dxa = xs[a, sq] - pts[a, qp]
-                r2 += dxa * dxa
-            rc = hq_p + hs[sq]
-            gq = np.int64(qq >= n)
-            lo_q = min(qp, qq)
-            hi_q = max(qp, qq)
-            wall = gp | gq
-            other = np.int64(ts[sq] != tq)
-            bi[nc] = lo_q
-            bj[nc] = hi_q - n * wall
-            bc[nc] = wall * (1 + other) + (1 - wall) * 3 * other
-            nc += np.int64(r2 < rc * rc) & (1 - (gp & gq))
-    return nc
+    tests (every slot of the ranges: the full stencil), stored alike."""
+    for a in range(pts.shape[0]):
+        xp[a] = pts[a, qp]
+    return scan_slots(qp, xp, hp[qp] + skin, tp[qp], nr, rlo, rhi, qs, xs, hs, ts, n, bi, bj,
+                      bc, nc)
 
 
 # ---------------------------------------------------------------------------

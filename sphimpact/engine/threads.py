@@ -33,9 +33,9 @@ import numpy as np
 from numba import njit, prange
 
 from sphimpact.engine.neighbours import (CLASSES, class_grid, count_kept, finish_list,
-                                         fluid_pair_geometry, graded, h_classes, other_rows,
-                                         scan_other, scan_point, scan_work, sorted_points,
-                                         stencil_rows)
+                                         fluid_pair_geometry, graded, grow_buffers, h_classes,
+                                         other_rows, scan_other, scan_point, scan_work,
+                                         sorted_points, stencil_rows)
 from sphimpact.engine.state import particle_fields, primitives, primitives_rows
 from sphimpact.physics.fluxes import same_phase
 from sphimpact.physics.muscl import same_phase_sums_fluid
@@ -246,8 +246,8 @@ def _scan_other_chunks(nt, idk, pts, hp, tp, lo, inv_w, ncell, cell_start, qs, x
             if nc + need > capt:
                 nc = -1
                 break
-            nc = scan_other(qp, pts, hp, tp, nr, rlo, rhi, qs, xs, hs, ts, skin, n, bi[th],
-                            bj[th], bc[th], nc)
+            nc = scan_other(qp, pts, hp, tp, nr, rlo, rhi, qs, xs, hs, ts, skin, n, xp,
+                            bi[th], bj[th], bc[th], nc)
         counts[th] = nc
 
 
@@ -255,16 +255,7 @@ def _scan_other_chunks(nt, idk, pts, hp, tp, lo, inv_w, ncell, cell_start, qs, x
 def _append_rows(ai, aj, ac, k, bi, bj, bc, counts, nt):
     """The chunk rows of one scan appended in chunk order at k (ai.. grown as
     needed); returns (ai, aj, ac, new k)."""
-    add = counts[:nt].sum()
-    if k + add > ai.shape[0]:
-        m = max(2 * ai.shape[0], k + add)
-        ni = np.empty(m, np.int64)
-        nj = np.empty(m, np.int64)
-        nk = np.empty(m, np.int64)
-        ni[:k] = ai[:k]
-        nj[:k] = aj[:k]
-        nk[:k] = ac[:k]
-        ai, aj, ac = ni, nj, nk
+    ai, aj, ac = grow_buffers(ai, aj, ac, k, counts[:nt].sum())
     for th in range(nt):
         c = counts[th]
         ai[k:k + c] = bi[th, :c]
